@@ -69,12 +69,26 @@ def best_of(repeat, *args, **kwargs):
 def run(track, train, roughness_levels, *, parallel, skip, output_step, sensors, speed):
     from railvib.interaction.simulate import interaction_track
     from railvib.irregularity import RailRoughness
-    from railvib.passage import plan_passage, simulate_passage
+    from railvib.passage import (
+        ExecutionOptions,
+        ModelOptions,
+        SamplingOptions,
+        plan_passage,
+        simulate_passage,
+    )
 
     t2, prof = interaction_track(track, PROFILE)
     rough = None
     if roughness_levels is not None:
-        plan = plan_passage(track, train, speed, sensors, track2dof=t2, output_step=output_step, integrate_all=True)
+        plan = plan_passage(
+            track,
+            train,
+            speed,
+            sensors,
+            track2dof=t2,
+            sampling=SamplingOptions(output_step=output_step),
+            integrate_all=True,
+        )
         start = plan.start_position - train.wheelbase - 1.0
         length = speed * plan.duration + train.wheelbase + 2.0
         rough = RailRoughness.random(start, length, [0.05, 0.08, 0.125, 0.2, 0.315, 0.5], roughness_levels, seed=1)
@@ -84,12 +98,10 @@ def run(track, train, roughness_levels, *, parallel, skip, output_step, sensors,
         train,
         speed,
         sensors,
-        track2dof=t2,
-        profile=prof,
         rail_roughness=rough,
-        output_step=output_step,
-        parallel=parallel,
-        skip_smooth=skip,
+        model=ModelOptions(track2dof=t2, profile=prof),
+        sampling=SamplingOptions(output_step=output_step),
+        execution=ExecutionOptions(parallel=parallel, skip_smooth=skip),
     )
     wall = time.perf_counter() - t
     return ds, wall
@@ -204,7 +216,7 @@ def wide_band(track, train, *, speed, sensors, repeat, fs=25_600.0, band=5_000.0
         f"peak traced memory {peak / 1e6:.0f} MB, rank {k.rank}, extent +-{k.x_extent:.1f} m, window {k.n_causal / fs * 1e3:.0f} ms; "
         f"read from the disk cache by a new process: {load:.3f} s"
     )
-    from railvib.passage import simulate_passage
+    from railvib.passage import ModelOptions, ResponseOptions, SamplingOptions, simulate_passage
     from railvib.track import TwoDofTrack
 
     best = None
@@ -215,11 +227,9 @@ def wide_band(track, train, *, speed, sensors, repeat, fs=25_600.0, band=5_000.0
             train,
             speed,
             sensors,
-            track2dof=TwoDofTrack.fit(track, 10.0, 500.0),
-            output_step=1.0 / fs,
-            damping="viscous",
-            band_limit="linear_phase",
-            max_frequency=band,
+            model=ModelOptions(track2dof=TwoDofTrack.fit(track, 10.0, 500.0), damping="viscous"),
+            response=ResponseOptions(band_limit="linear_phase", max_frequency=band),
+            sampling=SamplingOptions(output_step=1.0 / fs),
         )
         wall = time.perf_counter() - t
         if best is None or wall < best[1]:
@@ -232,10 +242,12 @@ def rough_vs_direct(track, train, levels, *, speed, sensors, output_step):
     import math
 
     from railvib.irregularity import RailRoughness, one_third_octave_harmonics
-    from railvib.passage import plan_passage
+    from railvib.passage import SamplingOptions, plan_passage
 
     lam = [0.05, 0.08, 0.125, 0.2, 0.315, 0.5]
-    plan = plan_passage(track, train, speed, sensors, output_step=output_step, integrate_all=True)
+    plan = plan_passage(
+        track, train, speed, sensors, sampling=SamplingOptions(output_step=output_step), integrate_all=True
+    )
     start = plan.start_position - train.wheelbase - 1.0
     length = speed * plan.duration + train.wheelbase + 2.0
     t = time.perf_counter()

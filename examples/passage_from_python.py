@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 import railvib
 from railvib.io import write_dataset
 from railvib.irregularity import FreshFlat
-from railvib.passage import Train, simulate_passage
+from railvib.passage import SamplingOptions, Train, simulate_passage
 from railvib.plotting.passage import plot_passage
 from railvib.vehicle import manchester_benchmark
 
@@ -37,7 +37,13 @@ n_coaches = 1 if args.quick else 2
 train = Train((coach,) * n_coaches, {1: (FreshFlat(0.05, position=0.5),)})
 track = railvib.get_track_preset("mpe2017")
 
-ds = simulate_passage(track, train, speed=80 / 3.6, sensors=[0.0, 2.5, 5.0], output_step=5e-4 if args.quick else 2e-4)
+ds = simulate_passage(
+    track,
+    train,
+    speed=80 / 3.6,
+    sensors=[0.0, 2.5, 5.0],
+    sampling=SamplingOptions(output_step=5e-4 if args.quick else 2e-4),
+)
 print(f"{ds.sizes['wheel']} wheels, lead-in {ds.attrs['lead_in']:.1f} m, record {float(ds.time[-1]):.2f} s")
 print("impact times of the flat near each sensor [s]:", ds["impact_time_at_sensor"].values[0].round(4))
 print(

@@ -20,7 +20,7 @@ import numpy as np
 
 import railvib
 from railvib.irregularity import FreshFlat
-from railvib.passage import Train, simulate_passage
+from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
 from railvib.vehicle import manchester_benchmark
 
 p = argparse.ArgumentParser()
@@ -40,10 +40,9 @@ for v in speeds_kmh:
         train,
         v / 3.6,
         [0.0],
-        track2dof=track2dof,
         quantities=("acceleration",),
-        output_step=5e-4 if args.quick else 2e-4,
-        lead_out=5.0,
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=5e-4 if args.quick else 2e-4, lead_out=5.0),
     )
     rows.append(
         (

@@ -18,7 +18,7 @@ from railvib.detection.explain import explain_away
 from railvib.detection.sizing import flat_length, impact_table
 from railvib.detection.synthetic import passage_record
 from railvib.irregularity import FreshFlat
-from railvib.passage import Train, simulate_passage
+from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
 from railvib.vehicle import manchester_benchmark
 
 SENSORS = 10.0 + 0.6 * np.arange(6)
@@ -38,10 +38,8 @@ def _passage(track, speed_kmh, flat_axle=None, length=0.04, coaches=1):
         speed_kmh / 3.6,
         SENSORS,
         quantities=("displacement", "acceleration"),
-        output_step=2e-4,
-        lead_in=12.0,
-        lead_out=5.0,
-        profile="paper",
+        model=ModelOptions(profile="paper"),
+        sampling=SamplingOptions(output_step=2e-4, lead_in=12.0, lead_out=5.0),
     )  # the model the detector is calibrated on
     return ds
 

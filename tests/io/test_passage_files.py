@@ -8,7 +8,7 @@ import pytest
 import railvib
 from railvib.io import read_dataset, write_dataset
 from railvib.io.mat import matlab_name, write_mat
-from railvib.passage import Train, simulate_passage
+from railvib.passage import SamplingOptions, Train, simulate_passage
 from railvib.passage.train import SingleAxle
 from railvib.vehicle import manchester_benchmark
 
@@ -18,7 +18,11 @@ def smooth_passage():
     wheel = manchester_benchmark().wheel()
     train = Train((SingleAxle(wheel, 2.0), SingleAxle(wheel, 2.0)))
     return simulate_passage(
-        railvib.get_track_preset("mpe2017"), train, 20.0, [0.0, 1.0], output_step=5e-4, lead_in=4.0, lead_out=4.0
+        railvib.get_track_preset("mpe2017"),
+        train,
+        20.0,
+        [0.0, 1.0],
+        sampling=SamplingOptions(output_step=5e-4, lead_in=4.0, lead_out=4.0),
     )
 
 

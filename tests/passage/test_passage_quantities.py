@@ -4,7 +4,7 @@ railvib.track.quantities) against the static closed forms superposed over the wh
 import numpy as np
 import pytest
 
-from railvib.passage import Train, simulate_passage
+from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
 from railvib.passage.simulate import WEB_BRIDGE_SPACING
 from railvib.track import get_track_preset
 from railvib.track.quantities import get_rail_section, transfer_grid
@@ -22,8 +22,8 @@ def slow_coach():
         10 / 3.6,
         [10.0],
         quantities=("displacement", "foot_bending_strain", "web_shear_strain", "sleeper_acceleration"),
-        output_step=5e-4,
-        damping="viscous",
+        model=ModelOptions(damping="viscous"),
+        sampling=SamplingOptions(output_step=5e-4),
     )
     xi = 10.0 - p["contact_position"].values  # sensor minus wheel (wheel, time)
     return p, xi
@@ -65,8 +65,8 @@ def test_sleeper_follows_the_rail_through_the_pad():
         100 / 3.6,
         [10.0],
         quantities=("acceleration", "sleeper_acceleration"),
-        output_step=5e-4,
-        damping="hysteretic",
+        model=ModelOptions(damping="hysteretic"),
+        sampling=SamplingOptions(output_step=5e-4),
     )
     a = p["rail_acceleration"].values[0]
     s = p["sleeper_acceleration"].values[0]

@@ -10,8 +10,8 @@ import pytest
 import railvib
 from railvib.interaction import simulate_contact
 from railvib.irregularity import FreshFlat, RailRoughness
-from railvib.passage import Train, simulate_passage
-from railvib.passage.simulate import _run_wheel
+from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
+from railvib.passage.interactions import WheelJob, _run_wheel
 from railvib.passage.train import SingleAxle
 from railvib.vehicle import manchester_benchmark
 
@@ -27,7 +27,7 @@ def track2dof():
 def test_run_wheel_returns_owned_arrays_equal_to_simulate_contact(track2dof):
     wheel = manchester_benchmark().wheel()
     flat = FreshFlat(0.04, 0.3)
-    job = (track2dof, wheel, 20.0, 0.3, flat, "radial", None, None, -3.0, DT, True)
+    job = WheelJob(track2dof, wheel, 20.0, 0.3, flat, "radial", None, None, -3.0, DT, True)
     r = _run_wheel(job)
     ref = simulate_contact(track2dof, wheel, 20.0, 0.3, flat, "radial", start_position=-3.0, output_step=DT)
     for key in ("time", "contact_force", "contact_position"):
@@ -45,12 +45,10 @@ def test_passage_forces_are_the_wheels_runs_and_roughness_time_is_reported(track
         train,
         20.0,
         [0.0],
-        track2dof=track2dof,
-        output_step=DT,
-        lead_in=3.0,
-        lead_out=3.0,
         rail_roughness=rough,
         quantities=("displacement",),
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=DT, lead_in=3.0, lead_out=3.0),
     )
     assert ds.attrs["rail_roughness_seconds"] == rough.build_seconds >= 0.0
     assert int(ds["integrated"].sum()) == 2

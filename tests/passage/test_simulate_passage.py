@@ -11,7 +11,7 @@ import pytest
 import railvib
 from railvib._validation import RailvibInputError
 from railvib.irregularity import FreshFlat, RailRoughness
-from railvib.passage import SpeedLaw, Train, simulate_passage
+from railvib.passage import ExecutionOptions, ModelOptions, SamplingOptions, SpeedLaw, Train, simulate_passage
 from railvib.passage.leadin import decay_distance, settling_time
 from railvib.passage.train import SingleAxle
 from railvib.vehicle import manchester_benchmark
@@ -74,11 +74,8 @@ def test_a_train_of_one_wheel_reproduces_the_single_wheel_run_exactly(track2dof,
         Train.single(wheel, [flat]),
         v,
         sensors,
-        track2dof=track2dof,
-        output_step=DT,
-        lead_in=lead,
-        lead_out=lead,
-        time_step=2e-5,
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=DT, lead_in=lead, lead_out=lead, time_step=2e-5),
     )
     duration = (np.ptp(sensors) + 2 * lead) / v  # train of one wheel: wheelbase 0
     x0 = sensors.min() - lead
@@ -106,7 +103,13 @@ def test_sensor_signal_of_two_wheels_is_the_sum_of_each_wheel_alone(track2dof, w
     v, sensors = 25.0, np.array([0.0, 3.0])
     train = _two_wheel_train(wheel)
     ds = simulate_passage(
-        TRACK, train, v, sensors, track2dof=track2dof, output_step=DT, lead_in=6.0, lead_out=6.0, skip_smooth=False
+        TRACK,
+        train,
+        v,
+        sensors,
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=DT, lead_in=6.0, lead_out=6.0),
+        execution=ExecutionOptions(skip_smooth=False),
     )
     time = ds["time"].values
     # each wheel alone: its own interaction run from its own start ...
@@ -148,7 +151,7 @@ def test_smooth_train_gives_the_steady_moving_load_bowls_and_no_start_up_transie
 
     coach = manchester_benchmark()
     v, sensors = 80 / 3.6, np.array([0.0, 2.0])
-    ds = simulate_passage(TRACK, Train((coach,)), v, sensors, output_step=DT)
+    ds = simulate_passage(TRACK, Train((coach,)), v, sensors, sampling=SamplingOptions(output_step=DT))
     assert int(ds["integrated"].sum()) == 0
     from scipy.interpolate import CubicSpline
 
@@ -176,9 +179,11 @@ def test_skipping_smooth_wheels_is_identical_to_integrating_them(track2dof, whee
     """Static equilibrium is a fixed point of eq. (1)-(2) when ε ≡ 0 and r ≡ 0; the skipped
     wheels' positions (SpeedLaw) match the interaction's own integral of the speed."""
     train = Train((SingleAxle(wheel, 3.0), SingleAxle(wheel, 3.0)))
-    kw = dict(track2dof=track2dof, output_step=DT, lead_in=5.0, lead_out=5.0)
-    skipped = simulate_passage(TRACK, train, speed, [0.0], skip_smooth=True, **kw)
-    full = simulate_passage(TRACK, train, speed, [0.0], skip_smooth=False, **kw)
+    kw = dict(
+        model=ModelOptions(track2dof=track2dof), sampling=SamplingOptions(output_step=DT, lead_in=5.0, lead_out=5.0)
+    )
+    skipped = simulate_passage(TRACK, train, speed, [0.0], **kw, execution=ExecutionOptions(skip_smooth=True))
+    full = simulate_passage(TRACK, train, speed, [0.0], **kw, execution=ExecutionOptions(skip_smooth=False))
     assert int(skipped["integrated"].sum()) == 0 and int(full["integrated"].sum()) == 2
     np.testing.assert_allclose(skipped["contact_force"].values, full["contact_force"].values, rtol=1e-9)
     np.testing.assert_allclose(skipped["contact_position"].values, full["contact_position"].values, rtol=0, atol=1e-9)
@@ -201,12 +206,9 @@ def test_ground_truth_impact_times_match_the_force_peaks(track2dof, wheel, speed
         Train.single(wheel, [flat]),
         speed,
         [0.0],
-        track2dof=track2dof,
-        output_step=DT,
-        lead_in=8.0,
-        lead_out=2.0,
-        time_step=1e-5,
         quantities=("displacement",),
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=DT, lead_in=8.0, lead_out=2.0, time_step=1e-5),
     )
     law = SpeedLaw.from_any(speed)
     f = ds["contact_force"].values[0]
@@ -270,9 +272,13 @@ def test_start_up_transient_on_a_rough_rail_has_decayed_after_the_lead_in(track2
 
 def test_threads_processes_and_serial_give_identical_passages(track2dof, wheel):
     train = Train((SingleAxle(wheel, 2.0),) * 3, {0: (FreshFlat(0.03, 0.2),), 2: (FreshFlat(0.04, 0.9),)})
-    kw = dict(track2dof=track2dof, output_step=DT, lead_in=4.0, lead_out=4.0, quantities=("velocity",))
+    kw = dict(
+        model=ModelOptions(track2dof=track2dof),
+        sampling=SamplingOptions(output_step=DT, lead_in=4.0, lead_out=4.0),
+        quantities=("velocity",),
+    )
     runs = [
-        simulate_passage(TRACK, train, 20.0, [0.0], parallel=p, workers=2, **kw)
+        simulate_passage(TRACK, train, 20.0, [0.0], **kw, execution=ExecutionOptions(parallel=p, workers=2))
         for p in ("serial", "threads", "processes")
     ]
     for other in runs[1:]:

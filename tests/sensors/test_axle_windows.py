@@ -5,7 +5,7 @@ import pytest
 
 from railvib import RailvibInputError
 from railvib.irregularity import FreshFlat
-from railvib.passage import Train, simulate_passage
+from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
 from railvib.sensors import AxleCounter, Sensor, axle_windows, measure
 from railvib.track import get_track_preset
 from railvib.vehicle import get_vehicle_preset
@@ -30,8 +30,8 @@ def passage(request):
         SPEEDS[request.param],
         [10.0, 12.0, 14.0],
         quantities=("displacement", "acceleration"),
-        output_step=1e-3,
-        damping="hysteretic",
+        model=ModelOptions(damping="hysteretic"),
+        sampling=SamplingOptions(output_step=1e-3),
     )
 
 

@@ -66,14 +66,14 @@ def _load_config(path: Path) -> ContactConfig:
 def _option_error(exc, option_of: dict, where: str):
     """Re-raise a model RailvibInputError naming the command-line option (or config key) and mm."""
     from railvib._validation import RailvibInputError
-    from railvib.scenario.passage import _mm_text, _scaled
+    from railvib.scenario.errors import mm_text, scaled
 
     last = exc.field.split(".")[-1]
     if last not in option_of:
         return exc
     name, factor = option_of[last]
-    allowed = _mm_text(exc.allowed) if factor == 1e3 else exc.allowed
-    return RailvibInputError(name if where == "option" else f"irregularity.{name}", _scaled(exc.value, factor), allowed)
+    allowed = mm_text(exc.allowed) if factor == 1e3 else exc.allowed
+    return RailvibInputError(name if where == "option" else f"irregularity.{name}", scaled(exc.value, factor), allowed)
 
 
 _FLAT_OPTIONS = {

@@ -377,10 +377,11 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
         A bad key or value of the sweep file (one line naming it), or :class:`SweepCaseError`
         for the first case that is not a valid scenario.
     """
-    from railvib.scenario.passage import _validate, parse_scenario
+    from railvib.scenario.errors import validate
+    from railvib.scenario.passage import parse_scenario
     from railvib.scenario.track import read_toml
 
-    config = _validate(data, SweepFile)
+    config = validate(data, SweepFile)
     if isinstance(config.scenario, str):
         path = Path(config.scenario)
         if not path.is_absolute() and base is not None:

@@ -97,7 +97,7 @@ def simulate_case(case, output_step=2e-4):
     """One labelled passage: (record, truth)."""
     from railvib.detection.synthetic import passage_record
     from railvib.irregularity import FreshFlat, RailRoughness, RoundedFlat
-    from railvib.passage import Train, simulate_passage
+    from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
     from railvib.vehicle import manchester_benchmark
 
     coach = replace(manchester_benchmark(), body_mass=case["body_mass"])
@@ -119,11 +119,9 @@ def simulate_case(case, output_step=2e-4):
         case["speed"],
         sensors,
         quantities=("displacement", "acceleration"),
-        profile="paper",
-        output_step=output_step,
         rail_roughness=rough,
-        lead_in=14.0,
-        lead_out=6.0,
+        model=ModelOptions(profile="paper"),
+        sampling=SamplingOptions(output_step=output_step, lead_in=14.0, lead_out=6.0),
     )
     # the accelerometers record acceleration, the transducers displacement
     acc = ds.isel(sensor=slice(0, _ACCEL_X.size)).drop_vars("rail_displacement")

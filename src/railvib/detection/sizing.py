@@ -159,7 +159,7 @@ def impact_table(
 def _build(track, sample_rate, quantity, grid, progress):
     from railvib.detection.features import impact_envelope
     from railvib.irregularity import FreshFlat
-    from railvib.passage import Train, simulate_passage
+    from railvib.passage import ExecutionOptions, ModelOptions, SamplingOptions, Train, simulate_passage
     from railvib.vehicle import manchester_benchmark
 
     base = manchester_benchmark()
@@ -184,17 +184,16 @@ def _build(track, sample_rate, quantity, grid, progress):
             flat = FreshFlat(float(L), position=float(np.mod(x_imp - x0, circ)))
             train = Train((coach,), {0: (flat,)})
             for j, v in enumerate(speeds):
+                # the model the detector is calibrated on
                 ds = simulate_passage(
                     track,
                     train,
                     float(v),
                     sensors,
                     quantities=(_RESPONSE[quantity],),
-                    profile="paper",
-                    output_step=dt,  # the model the detector is calibrated on
-                    lead_in=lead_in,
-                    lead_out=lead_out,
-                    workers=1,
+                    model=ModelOptions(profile="paper"),
+                    sampling=SamplingOptions(output_step=dt, lead_in=lead_in, lead_out=lead_out),
+                    execution=ExecutionOptions(workers=1),
                 )
                 sig = ds[quantity].values
                 env = impact_envelope(sig, sample_rate)

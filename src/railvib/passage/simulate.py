@@ -1,40 +1,59 @@
-"""The passage of a train over track-mounted sensors (the paper's §6 "next step").
+"""The passage of a train over track-mounted sensors (the paper's §6 "next step"), in four steps.
 
-Each wheel's contact force comes from its own interaction run (paper §3–4: the wheels are
-independent in this model — every wheel sits on its own 2-DOF track under it and on its own
-primary suspension, the bogie above does not move), run in parallel; the rail response at every
-sensor is then the superposition of all the wheels' moving contact forces through the
-continuous track's kernel (paper §5, convolution with a variable kernel).
+1. **plan** (:func:`plan_passage`, :func:`resolve_model`): where the train starts, how long the
+   record lasts, which model (profile, interaction track, contact geometry) and which wheels are
+   integrated;
+2. **run interactions** (:func:`run_wheels`; :mod:`railvib.passage.interactions`): each wheel's
+   contact force from its own interaction run (paper §3–4: the wheels are independent in this
+   model), run in parallel;
+3. **superpose** (:func:`railvib.passage.superpose.superpose`): the rail response at every
+   sensor as the superposition of all the wheels' moving contact forces through the continuous
+   track's kernel (paper §5, convolution with a variable kernel);
+4. **assemble** (:func:`assemble`): the passage Dataset with the per-wheel data and the ground truth.
 
-Per-rail model: one rail is modelled, and each axle puts one wheel on it (docs/architecture.md).
+:func:`simulate_passage` runs them in order. Per-rail model: one rail is modelled, and each axle
+puts one wheel on it (docs/architecture.md).
 """
 
 from __future__ import annotations
 
 import math
-import os
 import time as _time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from railvib._validation import RailvibInputError, check_array, check_choice, check_positive
+from railvib._validation import RailvibInputError, check_array, check_choice, check_nonnegative, check_positive
+from railvib.passage.interactions import WheelJob, combine_irregularities, run_interactions
 from railvib.passage.kinematics import SpeedLaw
-from railvib.passage.train import Train
+from railvib.passage.options import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
+from railvib.passage.superpose import QUANTITIES, WEB_BRIDGE_SPACING, superpose
+from railvib.passage.train import Train, TrainWheel
 
-__all__ = ["simulate_passage", "PassagePlan", "plan_passage", "QUANTITIES"]
+if TYPE_CHECKING:
+    import xarray as xr
 
-QUANTITIES = (
-    "displacement",
-    "velocity",
-    "acceleration",
-    "foot_bending_strain",
-    "web_shear_strain",
-    "sleeper_acceleration",
-)
-_RAIL = QUANTITIES[:3]  # the rail-displacement kernel and its time derivatives
+    from railvib.profiles import ModelProfile
+
+__all__ = [
+    "simulate_passage",
+    "PassagePlan",
+    "plan_passage",
+    "PassageInputs",
+    "PassageModel",
+    "WheelForces",
+    "resolve_model",
+    "run_wheels",
+    "assemble",
+    "QUANTITIES",
+    "WEB_BRIDGE_SPACING",
+    "ModelOptions",
+    "ResponseOptions",
+    "SamplingOptions",
+    "ExecutionOptions",
+]
 
 _QUANTITY_META = {
     "displacement": ("rail_displacement", "m", "vertical rail displacement at the sensor, upward positive"),
@@ -57,12 +76,9 @@ _QUANTITY_META = {
     ),
 }
 
-#: Spacing [m] of the two ±45° gauge pairs of a web shear bridge: the bridge measures the mean
-#: shear between them, ``(M(x + s/2) − M(x − s/2)) / s`` (the shear jumps by the wheel load under
-#: a wheel; a bridge of finite size sees that jump as a ramp over s).
-WEB_BRIDGE_SPACING = 0.05
 
-
+# ---------------------------------------------------------------------------------------------
+# 1. plan
 @dataclass(frozen=True)
 class PassagePlan:
     """Where the train starts and how long the record lasts.
@@ -88,21 +104,82 @@ class PassagePlan:
     output_step: float
 
 
-def _speed0(law: SpeedLaw) -> float:
-    return float(law(0.0))
+@dataclass(frozen=True)
+class PassageInputs:
+    """What the passage is of: the track, the train, its speed law, the sensors, the rail.
+
+    Parameters
+    ----------
+    track : railvib.track.ContinuousTrack
+        Continuous track of the rail response.
+    train : Train
+        Vehicles and wheel irregularities.
+    law : SpeedLaw
+        Speed of the train over time.
+    sensors : numpy.ndarray
+        Sensor positions along the rail [m].
+    sensor_names : tuple of str
+        Their labels.
+    quantities : tuple of str
+        Of :data:`QUANTITIES`.
+    rail_roughness : object, optional
+        Rail roughness along the track (:mod:`railvib.irregularity`), shared by all wheels.
+    """
+
+    track: Any
+    train: Train
+    law: SpeedLaw
+    sensors: np.ndarray
+    sensor_names: tuple[str, ...]
+    quantities: tuple[str, ...]
+    rail_roughness: Any = None
+
+    @property
+    def wheels(self) -> list[TrainWheel]:
+        """The train's wheels, from the front."""
+        return self.train.wheels()
+
+
+@dataclass(frozen=True)
+class PassageModel:
+    """The model in force once the profile's choices are filled in (:func:`resolve_model`).
+
+    Parameters
+    ----------
+    profile : railvib.profiles.ModelProfile
+        The profile in force.
+    track2dof : railvib.track.TwoDofTrack or railvib.track.RationalTrack or None
+        Interaction track (None when no wheel is integrated).
+    contact_geometry : str
+        ``"radial"`` or ``"envelope"``.
+    contact_filter : bool
+        Contact-patch averaging of roughness.
+    integrate : tuple of bool
+        Per wheel, whether its interaction is integrated.
+    kernel : dict
+        The response kernel's ``damping``, ``band_limit``, ``max_frequency`` (those set).
+    fit_seconds : float or None
+        Time spent fitting the interaction track [s] (None when given or not needed).
+    """
+
+    profile: ModelProfile
+    track2dof: Any
+    contact_geometry: str
+    contact_filter: bool
+    integrate: tuple[bool, ...]
+    kernel: dict[str, Any] = field(default_factory=dict)
+    fit_seconds: float | None = None
 
 
 def plan_passage(
-    track,
+    track: Any,
     train: Train,
-    speed,
-    sensors,
+    speed: Any,
+    sensors: Any,
     *,
-    track2dof=None,
-    output_step: float = 1e-4,
-    lead_in: float | None = None,
-    lead_out: float | None = None,
-    rail_roughness=None,
+    track2dof: Any = None,
+    sampling: SamplingOptions = SamplingOptions(),
+    rail_roughness: Any = None,
     tolerance: float = 1e-3,
     integrate_all: bool = False,
 ) -> PassagePlan:
@@ -124,10 +201,9 @@ def plan_passage(
     track2dof : railvib.track.TwoDofTrack or railvib.track.RationalTrack, optional
         Interaction track for the settling time of wheels that are integrated; the default
         profile's (the rational fit of ``track``) if omitted.
-    output_step : float
-        Sampling interval [s].
-    lead_in, lead_out : float, optional
-        Distances [m]; automatic (:func:`railvib.passage.leadin.lead_in_out`) when omitted.
+    sampling : SamplingOptions
+        ``output_step`` [s] and ``lead_in``, ``lead_out`` [m] (automatic,
+        :func:`railvib.passage.leadin.lead_in_out`, when None); ``time_step`` is not used here.
     rail_roughness : object, optional
         Rail roughness; when given every wheel is integrated (and may ring at start-up).
     integrate_all : bool
@@ -143,18 +219,19 @@ def plan_passage(
 
     law = SpeedLaw.from_any(speed)
     x = check_array("sensors", sensors)
-    dt = check_positive("sampling.output_step", output_step, "s")
+    dt = check_positive("sampling.output_step", sampling.output_step, "s")
     wheels = train.wheels()
+    lead_in, lead_out = sampling.lead_in, sampling.lead_out
     if lead_in is None or lead_out is None:
         rough = rail_roughness is not None or integrate_all
         integrated = [w.wheel for w in wheels if not w.is_smooth or rough]
         if integrated and track2dof is None:
             track2dof = _fit(track)
         auto_in, auto_out = lead_in_out(
-            track, track2dof, _distinct(integrated), _speed0(law), fmax=0.5 / dt, tol=tolerance
+            track, track2dof, _distinct(integrated), float(law(0.0)), fmax=0.5 / dt, tol=tolerance
         )
-    lead_in = auto_in if lead_in is None else _nonneg("sampling.lead_in", lead_in)
-    lead_out = auto_out if lead_out is None else _nonneg("sampling.lead_out", lead_out)
+    lead_in = auto_in if lead_in is None else check_nonnegative("sampling.lead_in", lead_in, "m")
+    lead_out = auto_out if lead_out is None else check_nonnegative("sampling.lead_out", lead_out, "m")
     start = float(x.min()) - lead_in
     travel = float(x.max() - x.min()) + lead_in + lead_out + train.wheelbase
     # a whole number of output steps, so that every run's output grid is t_k = k·output_step
@@ -162,171 +239,220 @@ def plan_passage(
     return PassagePlan(start, duration, float(lead_in), float(lead_out), dt)
 
 
-def _nonneg(field, value):
-    from railvib._validation import check_nonnegative
-
-    return check_nonnegative(field, value, "m")
-
-
-def _distinct(wheels):
-    out = []
-    for w in wheels:
+def _distinct(items: list) -> list:
+    out: list = []
+    for w in items:
         if w not in out:
             out.append(w)
     return out
 
 
-def _fit(track):
+def _fit(track: Any) -> Any:
     """The default profile's interaction track of ``track`` (:func:`railvib.interaction.simulate.interaction_track`)."""
     from railvib.interaction.simulate import interaction_track
 
     return interaction_track(track)[0]
 
 
-# ---------------------------------------------------------------------------------------------
-# one wheel's interaction run
-def _combine(irregularities: Sequence):
-    """One irregularity object for simulate_contact from a wheel's list (None when empty)."""
-    if len(irregularities) == 0:
-        return None
-    if len(irregularities) == 1:
-        return irregularities[0]
-    total = irregularities[0]
-    for irr in irregularities[1:]:
-        total = total + irr  # railvib.irregularity.IrregularitySum
-    return total
+def passage_inputs(
+    track: Any,
+    train: Train,
+    speed: Any,
+    sensors: Any,
+    quantities: Sequence[str] = QUANTITIES,
+    sensor_names: Sequence[str] | None = None,
+    rail_roughness: Any = None,
+) -> PassageInputs:
+    """The checked :class:`PassageInputs` (one-line errors naming the argument)."""
+    law = SpeedLaw.from_any(speed)
+    x_s = check_array("sensors", sensors)
+    quantities = tuple(quantities)
+    if not quantities:
+        raise RailvibInputError("sensors.quantities", [], "at least one of " + ", ".join(QUANTITIES))
+    for q in quantities:
+        check_choice("sensors.quantities", q, QUANTITIES)
+    names = [f"S{i + 1}" for i in range(x_s.size)] if sensor_names is None else list(sensor_names)
+    if len(names) != x_s.size:
+        raise RailvibInputError("sensors.names", names, f"{x_s.size} names, one per sensor")
+    return PassageInputs(track, train, law, x_s, tuple(names), quantities, rail_roughness)
 
 
-def _run_wheel(job):
-    """Run one wheel's interaction (top level, so a process pool can call it)."""
-    from railvib.interaction import simulate_contact
+def resolve_model(
+    inputs: PassageInputs, model: ModelOptions, response: ResponseOptions, skip_smooth: bool = True
+) -> PassageModel:
+    """The model in force: the profile's choices where ``model`` gives none, the interaction
+    track (fitted when needed) and which wheels are integrated.
 
-    (track2dof, wheel, speed, duration, irregularity, geometry, time_step, roughness, x0, dt, contact_filter) = job
-    t0 = _time.perf_counter()
-    ds = simulate_contact(
-        track2dof,
-        wheel,
-        speed,
-        duration,
-        irregularity,
-        geometry,
-        time_step=time_step,
-        rail_roughness=roughness,
-        start_position=x0,
-        output_step=dt,
-        contact_filter=contact_filter,
-    )
-    # Copies, not views: simulate_contact's variables are columns of one (time, 12) block, and
-    # a view of one column would keep the whole block (and its Dataset) alive per wheel.
-    out = {
-        "time": np.array(ds["time"].values, dtype=float),
-        "contact_force": np.array(ds["contact_force"].values, dtype=float),
-        "contact_position": np.array(ds["contact_position"].values, dtype=float),
-        "lost_contact": bool(ds.attrs.get("lost_contact", False)),
-        "loss_of_contact_duration": float(ds.attrs.get("loss_of_contact_duration", 0.0)),
-        "time_step": float(ds.attrs.get("time_step", np.nan)),
-        "peak_contact_force": float(ds.attrs.get("peak_contact_force", ds["contact_force"].values.max())),
-        "seconds": _time.perf_counter() - t0,
-    }
-    del ds
-    return out
-
-
-def _executor(kind: str, workers: int):
-    from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
-
-    if kind == "threads":
-        return ThreadPoolExecutor(max_workers=workers)
-    import multiprocessing as mp
-
-    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
-
-
-def run_interactions(
-    jobs: list,
-    *,
-    parallel: str = "threads",
-    workers: int | None = None,
-    progress=None,
-    on_result: Callable[[int, dict], Any] | None = None,
-):
-    """Run interaction jobs serially, on a thread pool or on a process pool; results in order.
-
-    Threads run the wheels truly in parallel: the numba loop of
-    :func:`railvib.interaction.simulate_contact` releases the GIL (``nogil=True``). Processes
-    (fork) are there for comparison; they pay for pickling the results.
-
-    ``on_result(i, result)``, if given, is called in the calling thread as job ``i`` finishes,
-    and what it returns is kept in place of the result (so a caller can move the arrays into
-    its own storage as they arrive instead of holding every wheel's arrays at once).
+    A wheel without irregularity on a rail without roughness starts in static equilibrium and
+    nothing ever excites it: the equations of motion (paper eq. 1–2) have that state as a fixed
+    point whatever the speed, so with ``skip_smooth`` it is not integrated.
     """
-    parallel = check_choice("parallel", parallel, ("serial", "threads", "processes"))
-    n = len(jobs)
-    results: list[Any] = [None] * n
+    from railvib.interaction.simulate import interaction_track
+    from railvib.profiles import get_profile
 
-    def keep(i, result):
-        results[i] = result if on_result is None else on_result(i, result)
+    # a given 2-DOF track is the paper's path (its profile, radial geometry), as in simulate_contact
+    explicit = model.profile is not None
+    track2dof = model.track2dof
+    prof = (
+        interaction_track(track2dof, model.profile)[1]
+        if track2dof is not None
+        else get_profile("default" if model.profile is None else model.profile)
+    )
+    geometry = prof.contact_geometry if model.contact_geometry is None else model.contact_geometry
+    geometry = check_choice("contact_geometry", geometry, ("radial", "envelope"))
+    contact_filter = model.contact_filter
+    if contact_filter is None:  # an explicit profile decides; otherwise the default profile's
+        contact_filter = (prof if explicit else get_profile("default")).contact_filter
+    smooth_rail = inputs.rail_roughness is None
+    integrate = tuple(not (skip_smooth and w.is_smooth and smooth_rail) for w in inputs.wheels)
+    fit_seconds = None
+    if track2dof is None and any(integrate):
+        t = _time.perf_counter()
+        track2dof = interaction_track(inputs.track, prof)[0]
+        fit_seconds = _time.perf_counter() - t
+    damping = prof.damping if model.damping is None and explicit else model.damping  # the profile decides it too
+    given = {"damping": damping, "band_limit": response.band_limit, "max_frequency": response.max_frequency}
+    kernel = {k: v for k, v in given.items() if v is not None}
+    return PassageModel(prof, track2dof, geometry, bool(contact_filter), integrate, kernel, fit_seconds)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. run interactions
+@dataclass(frozen=True)
+class WheelForces:
+    """Every wheel's contact force and position, and what its run reported (:func:`run_wheels`).
+
+    Arrays over ``wheel`` (from the front) and ``time``: ``force`` [N], ``position`` [m];
+    per wheel ``lost_contact``, ``loss_of_contact_duration`` [s], ``peak_force`` [N] (the static
+    load where not integrated), ``time_step`` [s] (NaN where not integrated); ``runs``: the
+    integrated runs' reports in wheel order; ``seconds``: wall time of all runs [s].
+    """
+
+    time: np.ndarray
+    force: np.ndarray
+    position: np.ndarray
+    initial_position: np.ndarray
+    lost_contact: np.ndarray
+    loss_of_contact_duration: np.ndarray
+    peak_force: np.ndarray
+    time_step: np.ndarray
+    runs: tuple[dict, ...]
+    seconds: float
+
+
+def run_wheels(
+    inputs: PassageInputs,
+    setup: PassageModel,
+    plan: PassagePlan,
+    time_step: float | None = None,
+    execution: ExecutionOptions = ExecutionOptions(),
+) -> WheelForces:
+    """Each integrated wheel's interaction run from ``x_j(0) = x_lead(0) − offset_j``, with its
+    own irregularities and the rail roughness where it stands, all wheels with the same speed
+    law (paper §3: independent runs, in parallel); a wheel not integrated carries its static
+    load along the speed law.
+    """
+    wheels = inputs.wheels
+    law = inputs.law
+    x0 = plan.start_position - np.array([w.offset for w in wheels])
+    speed_arg = law.as_argument(plan.duration)
+    job_wheel = [j for j, on in enumerate(setup.integrate) if on]
+    jobs = [
+        WheelJob(
+            setup.track2dof,
+            wheels[j].wheel,
+            speed_arg,
+            plan.duration,
+            combine_irregularities(wheels[j].irregularities),
+            setup.contact_geometry,
+            time_step,
+            inputs.rail_roughness,
+            float(x0[j]),
+            plan.output_step,
+            setup.contact_filter,
+        )
+        for j in job_wheel
+    ]
+    progress = execution.progress
+    if progress:
+        progress("interaction", 0, len(jobs))
+
+    def tick(k: int) -> None:
         if progress:
-            progress(1)
+            progress("interaction", k, len(jobs))
 
-    workers = workers or os.cpu_count() or 1
-    if parallel == "serial" or n <= 1 or workers <= 1:
-        for i, job in enumerate(jobs):
-            keep(i, _run_wheel(job))
-        return results
-    rest = list(range(n))
-    from concurrent.futures import as_completed
+    # Each wheel's force and position rows are copied into the (wheel, time) arrays as its run
+    # finishes and then dropped, so that at most the runs in flight hold arrays of their own.
+    n_w = len(wheels)
+    store: dict[str, Any] = {}
 
-    with _executor(parallel, min(workers, len(rest))) as pool:
-        futures = {pool.submit(_run_wheel, jobs[i]): i for i in rest}
-        try:
-            for fut in as_completed(futures):
-                i = futures.pop(fut)
-                keep(i, fut.result())
-                del fut
-        except BaseException:
-            # interrupted (Ctrl-C, SIGTERM) or failed: do not start the wheels still queued
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return results
+    def take(i: int, r: dict) -> dict:
+        j = job_wheel[i]
+        t_r = r.pop("time")
+        if "time" not in store:
+            store["time"] = t_r
+            store["force"] = np.empty((n_w, t_r.size))
+            store["position"] = np.empty((n_w, t_r.size))
+        elif t_r.shape != store["time"].shape or not np.allclose(t_r, store["time"], rtol=0, atol=1e-12):
+            raise RuntimeError("interaction runs returned different time grids")  # pragma: no cover
+        store["force"][j] = r.pop("contact_force")
+        store["position"][j] = r.pop("contact_position")
+        return r
+
+    t = _time.perf_counter()
+    results = run_interactions(
+        jobs, parallel=execution.parallel, workers=execution.workers, progress=tick, on_result=take
+    )
+    seconds = _time.perf_counter() - t
+
+    if "time" in store:
+        time, force, position = store.pop("time"), store.pop("force"), store.pop("position")
+    else:
+        n = max(1, int(round(plan.duration / plan.output_step))) + 1
+        time = np.arange(n) * (plan.duration / (n - 1))  # the grid simulate_contact would use
+        force = np.empty((n_w, n))
+        position = np.empty((n_w, n))
+    distance = law.distance(time)
+    lost = np.zeros(n_w, dtype=bool)
+    lost_dur = np.zeros(n_w)
+    peak = np.array([w.wheel.static_load for w in wheels], dtype=float)
+    step = np.full(n_w, np.nan)
+    for j, w in enumerate(wheels):
+        if not setup.integrate[j]:
+            force[j] = w.wheel.static_load
+            position[j] = x0[j] + distance
+    for r, j in zip(results, job_wheel):
+        lost[j] = r["lost_contact"]
+        lost_dur[j] = r["loss_of_contact_duration"]
+        peak[j] = r["peak_contact_force"]
+        step[j] = r["time_step"]
+    return WheelForces(time, force, position, x0, lost, lost_dur, peak, step, tuple(results), seconds)
 
 
 # ---------------------------------------------------------------------------------------------
 def simulate_passage(
-    track,
+    track: Any,
     train: Train,
-    speed,
-    sensors,
+    speed: Any,
+    sensors: Any,
     *,
     quantities: Sequence[str] = QUANTITIES,
-    track2dof=None,
-    contact_geometry: str | None = None,
-    profile=None,
-    rail_roughness=None,
-    damping: str | None = None,
-    band_limit: str | None = None,
-    max_frequency: float | None = None,
-    time_step: float | None = None,
-    output_step: float = 1e-4,
-    lead_in: float | None = None,
-    lead_out: float | None = None,
-    skip_smooth: bool = True,
-    parallel: str = "threads",
-    workers: int | None = None,
-    contact_filter: bool | None = None,
     sensor_names: Sequence[str] | None = None,
-    progress: Callable[[str, int, int], None] | None = None,
+    rail_roughness: Any = None,
+    model: ModelOptions = ModelOptions(),
+    response: ResponseOptions = ResponseOptions(),
+    sampling: SamplingOptions = SamplingOptions(),
+    execution: ExecutionOptions = ExecutionOptions(),
+    plan: PassagePlan | None = None,
     attrs: dict | None = None,
-):
+) -> xr.Dataset:
     """Simulate a train passing fixed sensors: contact forces per wheel, rail signals per sensor.
 
-    1. Every wheel ``j`` runs its own wheel–rail interaction
-       (:func:`railvib.interaction.simulate_contact`) from ``x_j(0) = x_lead(0) − offset_j``,
-       with its own irregularities and the rail roughness where it stands, all wheels with the
-       same speed law; the runs are independent (paper §3) and run in parallel.
-    2. The rail response at each sensor is the superposition of all the wheels' moving contact
-       forces (:func:`railvib.response.rail_response` with ``(wheel, time)`` arrays; paper §5).
+    The four steps in order: plan (:func:`resolve_model`, :func:`plan_passage`), run
+    interactions (:func:`run_wheels`: every wheel ``j`` its own wheel–rail interaction from
+    ``x_j(0) = x_lead(0) − offset_j``, independent runs, paper §3, in parallel), superpose
+    (:func:`railvib.passage.superpose.superpose`: the response at each sensor as the sum over
+    the wheels' moving contact forces, paper §5) and assemble (:func:`assemble`).
 
     The leading axle starts ``lead_in`` ahead of the first sensor, the record ends when the
     trailing axle is ``lead_out`` past the last one (:func:`plan_passage`), so no start-up
@@ -335,61 +461,40 @@ def simulate_passage(
     A wheel without irregularity on a rail without roughness starts in static equilibrium and
     nothing ever excites it: the equations of motion (paper eq. 1–2) have that state as a fixed
     point whatever the speed, so its contact force is the static load at every instant. With
-    ``skip_smooth`` such a wheel is not integrated; its force is set to the static load and its
-    position follows the speed law (tests compare this against the integrated run).
+    ``execution.skip_smooth`` such a wheel is not integrated; its force is set to the static
+    load and its position follows the speed law (tests compare this against the integrated run).
 
     Parameters
     ----------
     track : railvib.track.ContinuousTrack
-        Continuous track of the rail response (and of the fit, when ``track2dof`` is omitted).
+        Continuous track of the rail response (and of the fit, when ``model.track2dof`` is omitted).
     train : Train
         Vehicles and wheel irregularities.
-    speed : float or (array_like, array_like)
+    speed : float or (array_like, array_like) or SpeedLaw
         Train speed [m/s], or a profile (time [s], speed [m/s] > 0).
     sensors : array_like
         Sensor positions along the rail [m].
     quantities : sequence of str
         Any of ``"displacement"``, ``"velocity"``, ``"acceleration"`` (of the rail),
         ``"foot_bending_strain"``, ``"web_shear_strain"`` and ``"sleeper_acceleration"``
-        (closed forms of :mod:`railvib.track.quantities`; :func:`_track_quantity`).
-    track2dof : railvib.track.TwoDofTrack or railvib.track.RationalTrack, optional
-        Track of the interaction; default the profile's model of ``track``: its rational fit
-        to 5 kHz (``"default"``) or ``TwoDofTrack.fit(track, 10, 500)`` (``"paper"``).
-    contact_geometry : str, optional
-        ``"radial"`` or ``"envelope"`` (see :mod:`railvib.irregularity`); default the profile's.
-    profile : {"default", "paper"} or railvib.profiles.ModelProfile, optional
-        Model profile (:mod:`railvib.profiles`); default ``"default"``.
-    rail_roughness : object, optional
-        Rail roughness along the track (:mod:`railvib.irregularity`), shared by all wheels.
-    damping : str, optional
-        Damping treatment of the rail-response kernel (see :func:`railvib.response.rail_response`);
-        when omitted, an explicit ``profile``'s damping, else rail_response's default (causal).
-    band_limit : str, optional
-        ``"causal"`` or ``"zero_phase"`` band limit of the kernel; by default causal for the
-        causal and viscous tracks and zero-phase for the hysteretic one (see docs/response.md).
-    max_frequency : float, optional
-        Upper edge of the kernel's flat band [Hz]; the response's default when omitted.
-    time_step : float, optional
-        Interaction integration step [s]; the interaction's default when omitted.
-    output_step : float
-        Sampling interval of the record [s].
-    lead_in, lead_out : float, optional
-        Distances before the first / after the last sensor [m]; automatic when omitted.
-    skip_smooth : bool
-        Do not integrate wheels whose force is provably the static load (see above).
-    parallel : str
-        ``"threads"``, ``"processes"`` or ``"serial"`` for the interaction runs.
-    workers : int, optional
-        Pool size; the number of cores by default.
-    contact_filter : bool, optional
-        Average wheel and rail roughness over the contact patch (flats keep their exact
-        geometry); see :func:`railvib.interaction.simulate_contact`. Default: the
-        ``"default"`` model profile's choice (True).
+        (closed forms of :mod:`railvib.track.quantities`; :mod:`railvib.passage.superpose`).
     sensor_names : sequence of str, optional
         Labels of the sensors; ``S1``, ``S2``, ... by default.
-    progress : callable, optional
-        ``progress(stage, advance, total)`` called as wheels finish (stage ``"interaction"``) and
-        when the response is done (stage ``"response"``).
+    rail_roughness : object, optional
+        Rail roughness along the track (:mod:`railvib.irregularity`), shared by all wheels.
+    model : ModelOptions
+        Profile, interaction track, contact geometry and filter, response damping (``None``:
+        the profile's; :class:`railvib.passage.options.ModelOptions`).
+    response : ResponseOptions
+        Band limit and upper frequency [Hz] of the response kernel.
+    sampling : SamplingOptions
+        Record interval ``output_step`` [s], interaction ``time_step`` [s], ``lead_in`` and
+        ``lead_out`` [m].
+    execution : ExecutionOptions
+        ``skip_smooth``, ``parallel``, ``workers``, ``progress`` (none changes the result).
+    plan : PassagePlan, optional
+        The record plan when the caller made it already (a scenario does, to check it before
+        the run); :func:`plan_passage` of the inputs and ``sampling`` otherwise.
     attrs : dict, optional
         Extra global attributes (e.g. the scenario).
 
@@ -415,154 +520,63 @@ def simulate_passage(
        railway wheel flats", *Journal of Sound and Vibration* 251 (2002) 115–139 (wheel–rail
        interaction per wheel, superposition of the rail response).
     """
+    t_all = _time.perf_counter()
+    inputs = passage_inputs(track, train, speed, sensors, quantities, sensor_names, rail_roughness)
+    setup = resolve_model(inputs, model, response, execution.skip_smooth)
+    if plan is None:
+        plan = plan_passage(
+            track,
+            train,
+            inputs.law,
+            inputs.sensors,
+            track2dof=setup.track2dof,
+            sampling=sampling,
+            rail_roughness=rail_roughness,
+        )
+    forces = run_wheels(inputs, setup, plan, sampling.time_step, execution)
+    t = _time.perf_counter()
+    signals, response_attrs = superpose(track, forces, inputs.sensors, inputs.quantities, setup.kernel)
+    response_seconds = _time.perf_counter() - t
+    if execution.progress:
+        execution.progress("response", 1, 1)
+    ds = assemble(inputs, setup, plan, forces, signals)
+    timings = {
+        **(
+            {}
+            if getattr(rail_roughness, "build_seconds", None) is None
+            else {"rail_roughness_seconds": float(rail_roughness.build_seconds)}
+        ),
+        **({} if setup.fit_seconds is None else {"fit_seconds": setup.fit_seconds}),
+        "interaction_seconds": forces.seconds,
+        "interaction_wheel_seconds_sum": float(sum(r["seconds"] for r in forces.runs)),
+        "response_seconds": response_seconds,
+        "total_seconds": _time.perf_counter() - t_all,
+    }
+    ds.attrs.update({**response_attrs, **timings, **(attrs or {})})
+    return ds
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. assemble
+def assemble(
+    inputs: PassageInputs,
+    setup: PassageModel,
+    plan: PassagePlan,
+    forces: WheelForces,
+    signals: dict[str, np.ndarray],
+) -> xr.Dataset:
+    """The passage Dataset: forces and positions per wheel, signals per sensor, per-wheel data,
+    the flat ground truth (:func:`railvib.passage.truth.flat_ground_truth`) and the model's attrs."""
     import xarray as xr
 
     import railvib
     from railvib.passage.truth import flat_ground_truth
 
-    timings: dict[str, float] = {}
-    t_all = _time.perf_counter()
-    law = SpeedLaw.from_any(speed)
-    x_s = check_array("sensors", sensors)
-    quantities = tuple(quantities)
-    if not quantities:
-        raise RailvibInputError("sensors.quantities", [], "at least one of " + ", ".join(QUANTITIES))
-    for q in quantities:
-        check_choice("sensors.quantities", q, QUANTITIES)
-    from railvib.interaction.simulate import interaction_track
-    from railvib.profiles import get_profile
-
-    # a given 2-DOF track is the paper's path (its profile, radial geometry), as in simulate_contact
-    prof = (
-        interaction_track(track2dof, profile)[1]
-        if track2dof is not None
-        else get_profile("default" if profile is None else profile)
-    )
-    if contact_geometry is None:
-        contact_geometry = prof.contact_geometry
-    contact_geometry = check_choice("contact_geometry", contact_geometry, ("radial", "envelope"))
-    if contact_filter is None:  # an explicit profile decides; otherwise the default profile's
-        contact_filter = (prof if profile is not None else get_profile("default")).contact_filter
-    if sensor_names is None:
-        sensor_names = [f"S{i + 1}" for i in range(x_s.size)]
-    if len(sensor_names) != x_s.size:
-        raise RailvibInputError("sensors.names", list(sensor_names), f"{x_s.size} names, one per sensor")
-
-    build = getattr(rail_roughness, "build_seconds", None)
-    if build is not None:
-        timings["rail_roughness_seconds"] = float(build)  # built by the caller, before this call
-    wheels = train.wheels()
-    integrate = [not (skip_smooth and w.is_smooth and rail_roughness is None) for w in wheels]
-    if track2dof is None and any(integrate):
-        t = _time.perf_counter()
-        track2dof = interaction_track(track, prof)[0]
-        timings["fit_seconds"] = _time.perf_counter() - t
-    plan = plan_passage(
-        track,
-        train,
-        law,
-        x_s,
-        track2dof=track2dof,
-        output_step=output_step,
-        lead_in=lead_in,
-        lead_out=lead_out,
-        rail_roughness=rail_roughness,
-    )
-    x0 = plan.start_position - np.array([w.offset for w in wheels])
-
-    # -- 1. interaction runs -----------------------------------------------------------------
-    speed_arg = law.as_argument(plan.duration)
-    jobs, job_wheel = [], []
-    for j, w in enumerate(wheels):
-        if integrate[j]:
-            jobs.append(
-                (
-                    track2dof,
-                    w.wheel,
-                    speed_arg,
-                    plan.duration,
-                    _combine(w.irregularities),
-                    contact_geometry,
-                    time_step,
-                    rail_roughness,
-                    float(x0[j]),
-                    plan.output_step,
-                    contact_filter,
-                )
-            )
-            job_wheel.append(j)
-    n_jobs = len(jobs)
-    if progress:
-        progress("interaction", 0, n_jobs)
-
-    def tick(k):
-        if progress:
-            progress("interaction", k, n_jobs)
-
-    # Each wheel's force and position rows are copied into the (wheel, time) arrays as its run
-    # finishes and then dropped, so that at most the runs in flight hold arrays of their own.
-    n_w = len(wheels)
-    store: dict[str, Any] = {}
-
-    def take(i, r):
-        j = job_wheel[i]
-        t_r = r.pop("time")
-        if "time" not in store:
-            store["time"] = t_r
-            store["force"] = np.empty((n_w, t_r.size))
-            store["position"] = np.empty((n_w, t_r.size))
-        elif t_r.shape != store["time"].shape or not np.allclose(t_r, store["time"], rtol=0, atol=1e-12):
-            raise RuntimeError("interaction runs returned different time grids")  # pragma: no cover
-        store["force"][j] = r.pop("contact_force")
-        store["position"][j] = r.pop("contact_position")
-        return r
-
-    t = _time.perf_counter()
-    results = run_interactions(jobs, parallel=parallel, workers=workers, progress=tick, on_result=take)
-    timings["interaction_seconds"] = _time.perf_counter() - t
-    timings["interaction_wheel_seconds_sum"] = float(sum(r["seconds"] for r in results))
-
-    if "time" in store:
-        time, force, position = store.pop("time"), store.pop("force"), store.pop("position")
-    else:
-        n = max(1, int(round(plan.duration / plan.output_step))) + 1
-        time = np.arange(n) * (plan.duration / (n - 1))  # the grid simulate_contact would use
-        force = np.empty((n_w, n))
-        position = np.empty((n_w, n))
-    n_t = time.size
-    distance = law.distance(time)
-    lost = np.zeros(n_w, dtype=bool)
-    lost_dur = np.zeros(n_w)
-    peak = np.array([w.wheel.static_load for w in wheels], dtype=float)
-    step = np.full(n_w, np.nan)
-    for j, w in enumerate(wheels):
-        if not integrate[j]:
-            force[j] = w.wheel.static_load
-            position[j] = x0[j] + distance
-    for r, j in zip(results, job_wheel):
-        lost[j] = r["lost_contact"]
-        lost_dur[j] = r["loss_of_contact_duration"]
-        peak[j] = r["peak_contact_force"]
-        step[j] = r["time_step"]
-
-    # -- 2. rail response: superposition over wheels ----------------------------------------
-    from railvib.response import rail_response
-
-    t = _time.perf_counter()
-    if damping is None and profile is not None:  # an explicit profile decides the damping too
-        damping = prof.damping
-    given = {"damping": damping, "band_limit": band_limit, "max_frequency": max_frequency}
-    kwargs = {k: v for k, v in given.items() if v is not None}
-    rail_q = tuple(q for q in quantities if q in _RAIL) or ("displacement",)
-    resp = rail_response(track, time, force, position, x_s, quantities=rail_q, **kwargs)
-    # how the rail response was computed (damping, band limit, kernel accuracy) travels along
-    response_attrs = {k: v for k, v in resp.attrs.items() if k == "damping" or k.startswith(("kernel_", "band_limit"))}
-    track_q = {q: _track_quantity(track, time, force, position, x_s, q, kwargs) for q in quantities if q not in _RAIL}
-    timings["response_seconds"] = _time.perf_counter() - t
-    if progress:
-        progress("response", 1, 1)
-
-    # -- 3. the Dataset ------------------------------------------------------------------------
+    wheels = inputs.wheels
+    law = inputs.law
+    x_s = inputs.sensors
+    time, x0 = forces.time, forces.initial_position
+    track, track2dof = inputs.track, setup.track2dof
     wheel_no = np.arange(1, len(wheels) + 1)
     ds = xr.Dataset(
         coords={
@@ -576,23 +590,27 @@ def simulate_passage(
                 wheel_no,
                 {"units": "1", "long_name": "wheel (axle) number from the front of the train, on the modelled rail"},
             ),
-            "sensor": ("sensor", np.asarray(sensor_names, dtype=str), {"units": "1", "long_name": "sensor name"}),
+            "sensor": (
+                "sensor",
+                np.asarray(inputs.sensor_names, dtype=str),
+                {"units": "1", "long_name": "sensor name"},
+            ),
             "sensor_position": ("sensor", x_s, {"units": "m", "long_name": "sensor position along the rail"}),
         }
     )
     ds["contact_force"] = (
         ("wheel", "time"),
-        force,
+        forces.force,
         {"units": "N", "long_name": "wheel-rail contact force, positive in compression"},
     )
     ds["contact_position"] = (
         ("wheel", "time"),
-        position,
+        forces.position,
         {"units": "m", "long_name": "position of the wheel-rail contact (axle) along the rail"},
     )
-    for q in quantities:
+    for q in inputs.quantities:
         name, unit, long_name = _QUANTITY_META[q]
-        values = track_q[q] if q in track_q else _response_values(resp, q, x_s.size, n_t)
+        values = signals[q]
         ds[name] = (
             ("sensor", "time"),
             values,
@@ -627,7 +645,7 @@ def simulate_passage(
     )
     ds["integrated"] = (
         "wheel",
-        np.array(integrate, dtype=np.int8),
+        np.array(setup.integrate, dtype=np.int8),
         {
             "units": "1",
             "long_name": "1 if the wheel's interaction was integrated, 0 if its force is the static load (smooth wheel, smooth rail)",
@@ -635,17 +653,17 @@ def simulate_passage(
     )
     ds["lost_contact"] = (
         "wheel",
-        lost.astype(np.int8),
+        forces.lost_contact.astype(np.int8),
         {"units": "1", "long_name": "1 if the wheel lost contact with the rail during the passage"},
     )
     ds["loss_of_contact_duration"] = (
         "wheel",
-        lost_dur,
+        forces.loss_of_contact_duration,
         {"units": "s", "long_name": "total time the wheel was out of contact"},
     )
     ds["peak_contact_force"] = (
         "wheel",
-        peak,
+        forces.peak_force,
         {
             "units": "N",
             "long_name": "largest contact force over every integration step (static load if not integrated)",
@@ -653,7 +671,7 @@ def simulate_passage(
     )
     ds["interaction_time_step"] = (
         "wheel",
-        step,
+        forces.time_step,
         {"units": "s", "long_name": "integration step of the wheel's interaction run (NaN if not integrated)"},
     )
     ds["sensor_passage_time"] = (
@@ -668,7 +686,6 @@ def simulate_passage(
     )
     truth = flat_ground_truth(wheels, law, x0, x_s, plan.duration)
     ds = ds.merge(truth)
-    timings["total_seconds"] = _time.perf_counter() - t_all
     ds.attrs.update(
         {
             "title": "railvib train passage",
@@ -679,12 +696,12 @@ def simulate_passage(
             "lead_out": plan.lead_out,
             "start_position": plan.start_position,
             "output_step": plan.output_step,
-            "contact_geometry": contact_geometry,
-            "contact_filter": int(bool(contact_filter)),
-            "n_integrated_wheels": int(sum(integrate)),
-            "interaction_time_step": float(results[0]["time_step"]) if results else float("nan"),
+            "contact_geometry": setup.contact_geometry,
+            "contact_filter": int(setup.contact_filter),
+            "n_integrated_wheels": int(sum(setup.integrate)),
+            "interaction_time_step": float(forces.runs[0]["time_step"]) if forces.runs else float("nan"),
             "track": track.as_dict() if hasattr(track, "as_dict") else str(track),
-            "profile": prof.name,
+            "profile": setup.profile.name,
             "track_model": (
                 "not used"
                 if track2dof is None
@@ -694,61 +711,16 @@ def simulate_passage(
             ),
             "track2dof": track2dof.as_dict() if type(track2dof).__name__ == "TwoDofTrack" else "not used",
             "speed_law": law.as_dict(),
-            **response_attrs,
-            **timings,
-            **(attrs or {}),
         }
     )
     return ds
 
 
-def _track_quantity(track, time, force, position, sensors, quantity: str, kwargs: dict) -> np.ndarray:
-    """(sensor, time) signal of a quantity that needs a kernel other than the rail's displacement.
-
-    The foot bending strain and the sleeper acceleration come from kernels of their own closed
-    forms (:mod:`railvib.track.quantities`, a :class:`~railvib.track.quantities.ResponseTrack`
-    whose kernel :mod:`railvib.response.grids` builds from them), with the same
-    damping and band limit as the rail signals; the web shear strain from the foot strain at
-    the two ends of the bridge: ``γ = Q/(I t_w G) · (M(x + s/2) − M(x − s/2)) / s`` with
-    ``M = EI ε_foot / c_f`` and ``s`` = :data:`WEB_BRIDGE_SPACING`.
-
-    References
-    ----------
-    .. [1] M. Hetényi, *Beams on Elastic Foundation*, 1946 (V = dM/dx); S. P. Timoshenko and
-       J. M. Gere, *Mechanics of Materials*, 1972, §5.6 (web shear stress V Q / (I t)).
-    """
-    from railvib.response import rail_response
-    from railvib.track.quantities import ResponseTrack, get_rail_section
-
-    tagged = ResponseTrack.of(track, "sleeper" if quantity == "sleeper_acceleration" else "rail_foot_bending_strain")
-    slot = "acceleration" if quantity == "sleeper_acceleration" else "displacement"
-    x = np.asarray(sensors, dtype=float)
-    if quantity == "web_shear_strain":
-        x = np.concatenate([x + 0.5 * WEB_BRIDGE_SPACING, x - 0.5 * WEB_BRIDGE_SPACING])
-    r = rail_response(tagged, time, force, position, x, quantities=(slot,), **kwargs)
-    values = _response_values(r, slot, x.size, np.asarray(time).size)
-    if quantity != "web_shear_strain":
-        return values
-    sec = get_rail_section()
-    n = values.shape[0] // 2
-    moment_per_strain = track.bending_stiffness / sec.foot_distance
-    return (values[:n] - values[n:]) / WEB_BRIDGE_SPACING * moment_per_strain * sec.shear_strain_per_force
-
-
-def _response_values(resp, quantity: str, n_sensor: int, n_time: int) -> np.ndarray:
-    """The (sensor, time) array of one quantity from rail_response's Dataset."""
-    for name in (f"rail_{quantity}", quantity):
-        if name in resp:
-            values = np.asarray(resp[name].transpose("sensor", "time").values)
-            return values.reshape(n_sensor, n_time)
-    raise KeyError(f"rail_response returned no {quantity!r} (has {list(resp.data_vars)})")  # pragma: no cover
-
-
-def _describe(irregularities, radius: float) -> str:
+def _describe(irregularities: Sequence, radius: float) -> str:
     """JSON list of the ground-truth metadata of a wheel's irregularities (SI)."""
     import json
 
-    def clean(value):
+    def clean(value: Any) -> Any:
         if isinstance(value, dict):
             return {k: clean(v) for k, v in value.items()}
         if isinstance(value, (list, tuple)):

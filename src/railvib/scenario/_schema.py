@@ -1,11 +1,11 @@
 """Building blocks of every scenario table: one base model, one way to give a number its range.
 
 Every table of a scenario file is a :class:`ScenarioModel` (``extra="forbid"``, strict types,
-frozen), and every number in it is declared with :func:`bounded`, the range of values that
-makes physical sense, with its unit::
+frozen), and every number in it is declared with a :class:`Range`, the range of values that
+makes physical sense, with its unit (:func:`bounded` builds the same type in one call)::
 
     class VehicleConfig(ScenarioModel):
-        length: Optional[bounded(1.0, 100.0, "m")] = None
+        length: Annotated[float, Range(1.0, 100.0, "m")] | None = None
 
 A value outside it is one line naming the key as written in the file, the value and the range
 (``train.vehicles.0.length = 1e+308: must be a number in [1, 100] m``). NaN and ±inf are never
@@ -23,12 +23,22 @@ import math
 import re
 import typing
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo, field_validator
-from pydantic_core import PydanticCustomError
+from pydantic import BaseModel, ConfigDict, GetCoreSchemaHandler, ValidationInfo, field_validator
+from pydantic_core import PydanticCustomError, core_schema
 
-__all__ = ["ScenarioModel", "Range", "bounded", "numeric_fields", "key_path", "MAX_MAGNITUDE", "MAX_ITEMS", "MAX_TEXT"]
+__all__ = [
+    "ScenarioModel",
+    "Range",
+    "bounded",
+    "given",
+    "numeric_fields",
+    "key_path",
+    "MAX_MAGNITUDE",
+    "MAX_ITEMS",
+    "MAX_TEXT",
+]
 
 #: Largest magnitude of any number in a scenario, whatever its key (a last guard, not a range).
 MAX_MAGNITUDE = 1e15
@@ -76,6 +86,14 @@ class Range:
         span = f"{'(' if self.lo_open else '['}{g(self.lo)}, {g(self.hi)}{')' if self.hi_open else ']'}"
         return f"{what} in {span}" + (f" {self.unit}" if self.unit else "")
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lo", float(self.lo))
+        object.__setattr__(self, "hi", float(self.hi))
+
+    def __get_pydantic_core_schema__(self, source: Any, handler: GetCoreSchemaHandler) -> core_schema.CoreSchema:
+        # pydantic metadata: the value is checked after its type, as an AfterValidator would
+        return core_schema.no_info_after_validator_function(self, handler(source))
+
     def contains(self, x: float) -> bool:
         if isinstance(x, float) and not math.isfinite(x):
             return False
@@ -105,8 +123,8 @@ def bounded(
     integer : bool
         An integer key (a seed, an axle number).
     """
-    rng = Range(float(lo), float(hi), unit, lo_open, hi_open, integer)
-    return Annotated[int if integer else float, AfterValidator(rng), rng]
+    rng = Range(lo, hi, unit, lo_open, hi_open, integer)
+    return Annotated[int if integer else float, rng]
 
 
 def _guard(value: Any, depth: int = 0) -> None:
@@ -142,6 +160,17 @@ class ScenarioModel(BaseModel):
     def _no_runaway_value(cls, value, info: ValidationInfo):
         _guard(value)
         return value
+
+
+_T = TypeVar("_T")
+
+
+def given(value: _T | None) -> _T:
+    """A key the table's own validator has required (of its ``kind``, or filled in from the
+    model profile): never None once the table is valid."""
+    if value is None:  # pragma: no cover - the validators make this unreachable
+        raise AssertionError("a key required by its table's validator is missing")
+    return value
 
 
 def _ranges(annotation) -> list[Range]:

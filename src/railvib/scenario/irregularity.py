@@ -20,11 +20,11 @@ Keys that do not belong to the kind are rejected with one line.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from railvib.scenario._schema import ScenarioModel, bounded
+from railvib.scenario._schema import Range, ScenarioModel, given
 
 __all__ = ["IrregularityConfig", "build_irregularities"]
 
@@ -46,11 +46,11 @@ _REQUIRED = {
 
 
 #: Seeds of numpy's random generators are non-negative; 32 bits are plenty for distinct cases.
-SEED = bounded(0, 2**32 - 1, integer=True)
+SEED = Annotated[int, Range(0, 2**32 - 1, integer=True)]
 #: Roughness wavelengths [mm] and one-third-octave levels [dB re 1 µm] of any measured spectrum.
-WAVELENGTH_MM = bounded(0.1, 1e5, "mm")
+WAVELENGTH_MM = Annotated[float, Range(0.1, 1e5, "mm")]
 #: (60 dB re 1 µm is 1 mm rms: beyond the worst corrugation and wheel roughness measured.)
-LEVEL_DB = bounded(-60.0, 60.0, "dB re 1 um")
+LEVEL_DB = Annotated[float, Range(-60.0, 60.0, "dB re 1 um")]
 
 
 class IrregularityConfig(ScenarioModel):
@@ -58,14 +58,14 @@ class IrregularityConfig(ScenarioModel):
 
     kind: Literal["none", "fresh_flat", "rounded_flat", "harmonics", "measured", "random"]
     # flats in service are up to ~100 mm long (removal limits 40-60 mm); 300 mm is a 10 mm deep flat
-    length_mm: bounded(0.1, 300.0, "mm") | None = None
-    depth_mm: bounded(0.0001, 20.0, "mm") | None = None
-    position: bounded(-100.0, 100.0, "m") | None = None
+    length_mm: Annotated[float, Range(0.1, 300.0, "mm")] | None = None
+    depth_mm: Annotated[float, Range(0.0001, 20.0, "mm")] | None = None
+    position: Annotated[float, Range(-100.0, 100.0, "m")] | None = None
     # polygonal wear is of order 1-30, out-of-round amplitudes below 1 mm in service; high orders
     # describe roughness (order 5000 is a 0.6 mm wave on a 0.46 m wheel)
-    orders: list[bounded(1, 5000, integer=True)] | None = Field(default=None, min_length=1)
-    amplitudes_mm: list[bounded(0.0, 5.0, "mm")] | None = None
-    phases: list[bounded(-10000.0, 10000.0, "rad")] | None = None
+    orders: list[Annotated[int, Range(1, 5000, integer=True)]] | None = Field(default=None, min_length=1)
+    amplitudes_mm: list[Annotated[float, Range(0.0, 5.0, "mm")]] | None = None
+    phases: list[Annotated[float, Range(-10000.0, 10000.0, "rad")]] | None = None
     file: str | None = None
     wavelengths_mm: list[WAVELENGTH_MM] | None = None
     levels_db: list[LEVEL_DB] | None = None
@@ -95,23 +95,25 @@ class IrregularityConfig(ScenarioModel):
         if self.kind == "none":
             return None
         if self.kind == "fresh_flat":
-            return irr.FreshFlat(self.length_mm * 1e-3, position=pos)
+            return irr.FreshFlat(given(self.length_mm) * 1e-3, position=pos)
         if self.kind == "rounded_flat":
             depth = None if self.depth_mm is None else self.depth_mm * 1e-3
-            return irr.RoundedFlat(self.length_mm * 1e-3, depth=depth, position=pos)
+            return irr.RoundedFlat(given(self.length_mm) * 1e-3, depth=depth, position=pos)
         if self.kind == "harmonics":
             return irr.Harmonics(
-                tuple(self.orders),
-                tuple(a * 1e-3 for a in self.amplitudes_mm),
+                tuple(given(self.orders)),
+                tuple(a * 1e-3 for a in given(self.amplitudes_mm)),
                 None if self.phases is None else tuple(self.phases),
             )
         if self.kind == "measured":
-            path = Path(self.file)
+            path = Path(given(self.file))
             if base is not None and not path.is_absolute():
                 path = Path(base) / path
             return irr.MeasuredProfile.from_csv(path)
         return irr.RandomRoughness(
-            tuple(w * 1e-3 for w in self.wavelengths_mm), tuple(self.levels_db), 0 if self.seed is None else self.seed
+            tuple(w * 1e-3 for w in given(self.wavelengths_mm)),
+            tuple(given(self.levels_db)),
+            0 if self.seed is None else self.seed,
         )
 
 

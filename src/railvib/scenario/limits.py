@@ -21,7 +21,7 @@ LONG_RECORD = 100_000
 def _integration_steps(scenario, prepared) -> tuple[int, float]:
     """Integrated wheels and their integration steps (the step simulate_contact will take)."""
     from railvib.interaction.simulate import default_time_step
-    from railvib.passage.simulate import _combine
+    from railvib.passage.interactions import combine_irregularities
 
     plan, law, rough = prepared.plan, prepared.law, prepared.rail_roughness
     wheels = prepared.train.wheels()
@@ -35,7 +35,7 @@ def _integration_steps(scenario, prepared) -> tuple[int, float]:
     for w in integrated:
         h = scenario.sampling.time_step
         if h is None:
-            irr = _combine(w.irregularities)
+            irr = combine_irregularities(w.irregularities)
             feats = [irr.shortest_feature(w.wheel.radius)] if irr is not None else []
             if rough is not None:
                 feats.append(rough.shortest_feature)

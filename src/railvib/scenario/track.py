@@ -35,12 +35,12 @@ from __future__ import annotations
 import os
 import tomllib
 from dataclasses import replace
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
-from railvib.scenario._schema import ScenarioModel, bounded
+from railvib.scenario._schema import Range, ScenarioModel
 
 __all__ = ["TrackConfig", "load_track_file", "read_toml"]
 
@@ -67,11 +67,11 @@ _PER_SUPPORT = (
 # Ranges that make physical sense for one rail of a ballasted or slab track (values outside them
 # are typing errors, not tracks). Loss factors: measured pads 0.1-0.5, ballast 0.5-2 (Thompson,
 # Railway Noise and Vibration, 2009, ch. 3); below 0.01 the track rings for seconds and its kernel does not fit in memory.
-_EI = bounded(1e5, 1e8, "N m^2")  # rails: 1.5e6 (S49) to 6.4e6 (UIC 60)
-_MASS_PER_LENGTH = bounded(10.0, 2000.0, "kg/m")
-_STIFFNESS_PER_LENGTH = bounded(1e6, 1e11, "N/m^2")
-_STIFFNESS = bounded(1e6, 1e11, "N/m")  # one pad or half-sleeper support: 1e7 to 2e9
-_LOSS = bounded(0.01, 5.0, "-")
+_EI = Annotated[float, Range(1e5, 1e8, "N m^2")]  # rails: 1.5e6 (S49) to 6.4e6 (UIC 60)
+_MASS_PER_LENGTH = Annotated[float, Range(10.0, 2000.0, "kg/m")]
+_STIFFNESS_PER_LENGTH = Annotated[float, Range(1e6, 1e11, "N/m^2")]
+_STIFFNESS = Annotated[float, Range(1e6, 1e11, "N/m")]  # one pad or half-sleeper support: 1e7 to 2e9
+_LOSS = Annotated[float, Range(0.01, 5.0, "-")]
 _RAIL_SECTION = ("rail", "shear_stiffness", "rotary_inertia")
 
 
@@ -125,13 +125,13 @@ class TrackConfig(ScenarioModel):
     ballast_stiffness: _STIFFNESS_PER_LENGTH | None = None
     ballast_loss_factor: _LOSS | None = None
     pad_stiffness_per_support: _STIFFNESS | None = None
-    half_sleeper_mass: bounded(10.0, 1000.0, "kg") | None = None
+    half_sleeper_mass: Annotated[float, Range(10.0, 1000.0, "kg")] | None = None
     ballast_stiffness_per_support: _STIFFNESS | None = None
-    sleeper_spacing: bounded(0.1, 2.0, "m") | None = None
+    sleeper_spacing: Annotated[float, Range(0.1, 2.0, "m")] | None = None
     # the rail's beam model and section: optional in both explicit forms (``as_dict`` writes them)
     rail: Literal["euler", "timoshenko"] | None = None
-    shear_stiffness: bounded(0.0, 100000000000.0, "N") | None = None
-    rotary_inertia: bounded(0.0, 10.0, "kg m") | None = None
+    shear_stiffness: Annotated[float, Range(0.0, 100000000000.0, "N")] | None = None
+    rotary_inertia: Annotated[float, Range(0.0, 10.0, "kg m")] | None = None
 
     @field_validator("preset")
     @classmethod

@@ -12,14 +12,16 @@ Without ``preset`` every geometric and mass key must be given. Unknown keys are 
 
 from __future__ import annotations
 
+from typing import Annotated
+
 from pydantic import model_validator
 
-from railvib.scenario._schema import ScenarioModel, bounded
+from railvib.scenario._schema import Range, ScenarioModel
 
 __all__ = ["VehicleConfig"]
 
-_MASS = bounded(1.0, 2e5, "kg")
-_SPACING = bounded(0.1, 100.0, "m")
+_MASS = Annotated[float, Range(1.0, 2e5, "kg")]
+_SPACING = Annotated[float, Range(0.1, 100.0, "m")]
 
 _REQUIRED = (
     "body_mass",
@@ -46,15 +48,15 @@ class VehicleConfig(ScenarioModel):
     bogie_mass: _MASS | None = None
     wheelset_mass: _MASS | None = None
     bogie_centre_spacing: _SPACING | None = None
-    axle_spacing: bounded(0.1, 20.0, "m") | None = None
-    length: bounded(1.0, 100.0, "m") | None = None
-    wheel_radius: bounded(0.05, 2.0, "m") | None = None
-    primary_stiffness: bounded(1000.0, 10000000000.0, "N/m") | None = None
-    primary_damping: bounded(0.0, 100000000.0, "N s/m") | None = None
-    rail_crown_radius: bounded(0.01, 100.0, "m") | None = None
-    youngs_modulus: bounded(1000000000.0, 1000000000000.0, "Pa") | None = None
-    poisson_ratio: bounded(0.0, 0.5, "-", hi_open=True) | None = None
-    hertz_constant: bounded(100000000.0, 10000000000000.0, "N/m^1.5") | None = None
+    axle_spacing: Annotated[float, Range(0.1, 20.0, "m")] | None = None
+    length: Annotated[float, Range(1.0, 100.0, "m")] | None = None
+    wheel_radius: Annotated[float, Range(0.05, 2.0, "m")] | None = None
+    primary_stiffness: Annotated[float, Range(1000.0, 10000000000.0, "N/m")] | None = None
+    primary_damping: Annotated[float, Range(0.0, 100000000.0, "N s/m")] | None = None
+    rail_crown_radius: Annotated[float, Range(0.01, 100.0, "m")] | None = None
+    youngs_modulus: Annotated[float, Range(1000000000.0, 1000000000000.0, "Pa")] | None = None
+    poisson_ratio: Annotated[float, Range(0.0, 0.5, "-", hi_open=True)] | None = None
+    hertz_constant: Annotated[float, Range(100000000.0, 10000000000000.0, "N/m^1.5")] | None = None
     name: str | None = None
 
     @model_validator(mode="after")

@@ -1,0 +1,113 @@
+"""The choices of a passage run, grouped: which model, how the response kernel is built, how the
+record is sampled, how the wheels' runs are executed.
+
+Each is a small frozen dataclass whose ``None`` fields mean "the model profile's value" (or the
+called function's default), so ``simulate_passage(track, train, speed, sensors)`` runs the
+default profile and a caller names only what it changes::
+
+    simulate_passage(track, train, 80 / 3.6, [20.0], model=ModelOptions(profile="paper"),
+                     sampling=SamplingOptions(output_step=2e-4))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from railvib.profiles import ModelProfile
+
+__all__ = ["ModelOptions", "ResponseOptions", "SamplingOptions", "ExecutionOptions"]
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """The physics of the passage (:mod:`railvib.profiles`); ``None``: the profile's choice.
+
+    Parameters
+    ----------
+    profile : {"default", "paper"} or railvib.profiles.ModelProfile, optional
+        Model profile; ``"default"`` when omitted. An explicit profile also decides the
+        response's damping and the contact filter.
+    track2dof : railvib.track.TwoDofTrack or railvib.track.RationalTrack, optional
+        Track of the interaction; default the profile's model of the continuous track: its
+        rational fit to 5 kHz (``"default"``) or ``TwoDofTrack.fit(track, 10, 500)``
+        (``"paper"``). A given 2-DOF track is the paper's path (its profile, radial geometry).
+    contact_geometry : {"radial", "envelope"}, optional
+        How a wheel irregularity enters the contact (:mod:`railvib.irregularity`).
+    contact_filter : bool, optional
+        Average wheel and rail roughness over the contact patch (flats keep their exact
+        geometry; :func:`railvib.interaction.simulate_contact`).
+    damping : {"causal", "hysteretic", "viscous"}, optional
+        Damping treatment of the rail-response kernel (:func:`railvib.response.rail_response`);
+        an explicit ``profile``'s damping, else the response's default (causal).
+    """
+
+    profile: str | ModelProfile | None = None
+    track2dof: Any = None
+    contact_geometry: str | None = None
+    contact_filter: bool | None = None
+    damping: str | None = None
+
+
+@dataclass(frozen=True)
+class ResponseOptions:
+    """How the rail-response kernel is band-limited (see docs/response.md).
+
+    Parameters
+    ----------
+    band_limit : {"causal", "zero_phase", "linear_phase"}, optional
+        Band limit of the kernel; by default causal for the causal and viscous tracks and
+        zero-phase for the hysteretic one.
+    max_frequency : float, optional
+        Upper edge of the kernel's flat band [Hz]; the response's default when omitted.
+    """
+
+    band_limit: str | None = None
+    max_frequency: float | None = None
+
+
+@dataclass(frozen=True)
+class SamplingOptions:
+    """The record's time grid and the interaction step.
+
+    Parameters
+    ----------
+    output_step : float
+        Sampling interval of the record [s].
+    time_step : float, optional
+        Interaction integration step [s]; the interaction's default when omitted.
+    lead_in, lead_out : float, optional
+        Distances before the first / after the last sensor [m]; automatic when omitted
+        (:func:`railvib.passage.leadin.lead_in_out`).
+    """
+
+    output_step: float = 1e-4
+    time_step: float | None = None
+    lead_in: float | None = None
+    lead_out: float | None = None
+
+
+@dataclass(frozen=True)
+class ExecutionOptions:
+    """How the wheels' interaction runs are executed (none of it changes a result).
+
+    Parameters
+    ----------
+    skip_smooth : bool
+        Do not integrate wheels whose force is provably the static load (a smooth wheel on a
+        smooth rail starts in static equilibrium, a fixed point of the equations of motion).
+    parallel : {"threads", "processes", "serial"}
+        Where the interaction runs go.
+    workers : int, optional
+        Pool size; the number of cores by default.
+    progress : callable, optional
+        ``progress(stage, advance, total)`` called as wheels finish (stage ``"interaction"``) and
+        when the response is done (stage ``"response"``).
+    """
+
+    skip_smooth: bool = True
+    parallel: str = "threads"
+    workers: int | None = None
+    progress: Callable[[str, int, int], None] | None = None
