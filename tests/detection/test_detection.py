@@ -13,12 +13,12 @@ import pytest
 
 import railvib
 from railvib.detection import detect, find_axles, impact_envelope
-from railvib.detection.axles import quasi_static_signal
 from railvib.detection.explain import explain_away
 from railvib.detection.sizing import flat_length, impact_table
 from railvib.detection.synthetic import passage_record
 from railvib.irregularity import FreshFlat
 from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
+from railvib.sensors.axles import quasi_static_signal
 from railvib.vehicle import manchester_benchmark
 
 SENSORS = 10.0 + 0.6 * np.arange(6)
@@ -68,7 +68,7 @@ def test_quasi_static_peaks_are_under_the_wheels(track):
     fs = 1.0 / float(ds.time[1] - ds.time[0])
     u = ds.rail_displacement.values[0]
     q = quasi_static_signal(u, "rail_displacement", fs, cutoff=30.0)
-    from railvib.detection.axles import _peak_times
+    from railvib.sensors.axles import _peak_times
 
     peaks = _peak_times(q, fs, 1.5 / (60 / 3.6))
     true = ds.sensor_passage_time.values[:, 0]

@@ -1,4 +1,5 @@
-"""Per-axle windows (railvib.sensors.windows): every axle of a 6-coach train, 30-160 km/h."""
+"""Per-axle windows (railvib.sensors.windows): every axle of a 6-coach train, 30-160 km/h, on the
+hysteretic damping and on the default profile, with and without an axle counter."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,7 @@ import pytest
 from railvib import RailvibInputError
 from railvib.irregularity import FreshFlat
 from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
-from railvib.sensors import AxleCounter, Sensor, axle_windows, measure
+from railvib.sensors import Acquisition, AxleCounter, Sensor, axle_windows, measure
 from railvib.track import get_track_preset
 from railvib.vehicle import get_vehicle_preset
 
@@ -17,21 +18,25 @@ SPEEDS = {
 }
 
 
-@pytest.fixture(scope="module", params=list(SPEEDS))
-def passage(request):
+def _six_coaches(speed, **kwargs):
     coach = get_vehicle_preset("manchester")
     # a 60 mm flat on axle 6, whose impacts reach the sensors: they must not count as axles
     train = Train((coach,) * 6, {5: (FreshFlat(0.06, position=0.3),)})
-    # the damping these windows were tuned on (the paper's); on the causal default the peak
-    # finder merges a bogie's two axles at this 1 kHz record (left to the sensors work)
     return simulate_passage(
         get_track_preset("mpe2017"),
         train,
-        SPEEDS[request.param],
+        SPEEDS[speed],
         [10.0, 12.0, 14.0],
-        quantities=("displacement", "acceleration"),
-        model=ModelOptions(damping="hysteretic"),
         sampling=SamplingOptions(output_step=1e-3),
+        **kwargs,
+    )
+
+
+@pytest.fixture(scope="module", params=list(SPEEDS))
+def passage(request):
+    # the paper's (hysteretic) damping; the default profile's causal damping is below
+    return _six_coaches(
+        request.param, quantities=("displacement", "acceleration"), model=ModelOptions(damping="hysteretic")
     )
 
 
@@ -90,3 +95,76 @@ def test_one_position_is_not_enough_for_the_speed(passage):
     rec = measure(passage, [Sensor("D1", "displacement", 10.0)])
     with pytest.raises(RailvibInputError, match="two positions"):
         axle_windows(rec)
+
+
+# --- the default profile (causal damping): the bowl is skewed and trails the load, and a bogie's
+# two axles merged in the displacement at a fixed low-pass corner; the quasi-static signal is
+# now the curvature smoothed over a fixed length of track (railvib.sensors.axles)
+
+
+@pytest.fixture(scope="module", params=list(SPEEDS))
+def default_passage(request):
+    return _six_coaches(request.param, quantities=("displacement", "acceleration", "foot_bending_strain"))
+
+
+def _speed_at(p, sensor="S2"):
+    return np.interp(_truth(p, sensor), p["time"].values, p["speed"].values)
+
+
+@pytest.mark.parametrize("sample_rate", [1000.0, 500.0])
+def test_every_axle_on_the_default_profile_from_strain(default_passage, sample_rate):
+    p = default_passage
+    rec = measure(
+        p,
+        [
+            Sensor("SG1", "strain_bridge", 10.0),
+            Sensor("SG2", "strain_bridge", 14.0),
+            Sensor("A1", "accelerometer", 12.0, range=5e3),
+        ],
+        Acquisition(sample_rate=sample_rate, seed=2),
+    )
+    w = axle_windows(rec)
+    assert w.method == "peaks" and w.n_axles == p.sizes["wheel"] == 24
+    # the strain peaks of consecutive axles trail their loads alike: speed and spacing unbiased
+    # (measured: 0.03 %, 2 cm); passing times carry the lag of the peak behind the load, up to
+    # 0.28 m at 160 km/h, plus the anti-alias filter's delay (0.35 m at 500 Hz)
+    np.testing.assert_allclose(w.axle_speed, _speed_at(p), rtol=0.005)
+    np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.05)
+    np.testing.assert_allclose(w.passage_time[:, 0], _truth(p, "S1"), atol=0.45 / p["speed"].values.min())
+
+
+def test_every_axle_on_the_default_profile_from_displacement(default_passage):
+    p = default_passage
+    rec = measure(
+        p,
+        [
+            Sensor("D1", "displacement", 10.0),
+            Sensor("D2", "displacement", 14.0),
+            Sensor("A1", "accelerometer", 12.0, range=5e3),
+        ],
+    )
+    w = axle_windows(rec)
+    assert w.method == "peaks" and w.n_axles == 24
+    # the displacement's second time derivative is the curvature (ü = v² u''), noisier than a
+    # strain: measured 1.5 % and 0.10 m at worst (the flat's impacts move its axle's peaks)
+    np.testing.assert_allclose(w.axle_speed, _speed_at(p), rtol=0.02)
+    np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.15)
+    np.testing.assert_allclose(w.passage_time[:, 0], _truth(p, "S1"), atol=0.4 / p["speed"].values.min())
+
+
+@pytest.mark.parametrize("kind", ["strain_bridge", "displacement"])
+def test_every_axle_on_the_default_profile_with_the_axle_counter(default_passage, kind):
+    p = default_passage
+    rec = measure(
+        p,
+        [Sensor("C1", kind, 10.0), Sensor("C2", kind, 12.0), AxleCounter("AC", 14.0, jitter=1e-4)],
+        Acquisition(seed=4),
+    )
+    w = axle_windows(rec)
+    assert w.method == "axle_counter" and w.n_axles == 24
+    np.testing.assert_allclose(w.axle_time, _truth(p, "S3"), atol=5e-4)
+    # the speed from the two channels' peaks (the lag cancels), the times from the counter:
+    # measured 1.4 % and 0.11 m at worst (accelerating: the speed changes along a window)
+    np.testing.assert_allclose(w.axle_speed, _speed_at(p), rtol=0.02)
+    np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.15)
+    np.testing.assert_allclose(w.passage_time[:, 0], _truth(p, "S1"), atol=0.15 / p["speed"].values.min())

@@ -112,7 +112,7 @@ def axle_features(signal, positions, quantities, sample_rate, axles, envelope=No
         Channel quantities; the channel seeing most is chosen among channels of one quantity.
     sample_rate : float
         [Hz].
-    axles : railvib.detection.axles.AxleTrack
+    axles : railvib.sensors.axles.AxleTrack
         Axle passing times and speeds.
     envelope : numpy.ndarray, optional
         Precomputed :func:`impact_envelope` of ``signal``.

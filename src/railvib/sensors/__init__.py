@@ -4,6 +4,8 @@
   imports and detection; docs/records.md): :func:`make_record`, :func:`validate_record`;
 * :mod:`railvib.sensors.models` — :class:`Sensor`, :class:`AxleCounter`, :class:`Acquisition`
   and :func:`measure` (one simulated passage, any number of sensor sets);
+* :mod:`railvib.sensors.axles` — each axle's passing time and speed from a record
+  (:func:`find_axles`; the detector's too);
 * :mod:`railvib.sensors.windows` — per-axle windows of a record (:func:`axle_windows`).
 """
 
@@ -23,6 +25,8 @@ _LAZY = {
     "SENSOR_DEFAULTS": "railvib.sensors.models",
     "measure": "railvib.sensors.models",
     "ideal_sensors": "railvib.sensors.models",
+    "find_axles": "railvib.sensors.axles",
+    "AxleTrack": "railvib.sensors.axles",
     "axle_windows": "railvib.sensors.windows",
     "AxleWindows": "railvib.sensors.windows",
 }
