@@ -32,7 +32,7 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from railvib.interaction import simulate_contact
-from railvib.interaction.simulate import _params, _prepare, _run_kernel, _run_linear, _system
+from railvib.interaction.simulate import _prepare, _run_kernel, _run_linear, _system
 from railvib.irregularity import FreshFlat, RoundedFlat
 from railvib.track import TwoDofTrack, get_track_preset
 from railvib.track.rational import RationalTrack
@@ -181,7 +181,7 @@ def continuous_vs_2dof() -> None:
             model, WHEEL, V, T, flat, "envelope", None, None, 0.0, None
         )
         if isinstance(model, TwoDofTrack):
-            par = _params(model, WHEEL)
+            par = _system(model, WHEEL).twodof_record()
             t_loop, _ = best_cpu(lambda: _run_kernel(par, np.zeros(6), table, profile, x0, None, h, n_out, n_sub))
         else:
             system = _system(model, WHEEL)
@@ -243,7 +243,7 @@ def main() -> None:
     t_rv2, _ = best_of(lambda: simulate_contact(TRACK, WHEEL, V, T, FLAT, output_step=1e-4))
     prep1 = _prepare(TRACK, WHEEL, V, T, FLAT, "radial", None, None, 0.0, None)
     _, prof1, x01, tab1, h1, no1, ns1 = prep1
-    par1 = _params(TRACK, WHEEL)
+    par1 = _system(TRACK, WHEEL).twodof_record()
     t_loop1, _ = best_of(lambda: _run_kernel(par1, np.zeros(6), tab1, prof1, x01, None, h1, no1, ns1))
     print(f"railvib with output_step 1e-4: {t_rv2 * 1e3:.2f} ms; its loop alone {t_loop1 * 1e3:.2f} ms")
     if best:
@@ -282,9 +282,15 @@ def main() -> None:
     T2 = 5.0
     prep = _prepare(TRACK, WHEEL, V, T2, FLAT, "radial", h, None, 0.0, 1e-3)
     _, profile, x0, table, h2, n_out, n_sub = prep
-    params = _params(TRACK, WHEEL)
+    params = _system(TRACK, WHEEL).twodof_record()
     n = (n_out - 1) * n_sub
-    p = params.copy()
+    # the plain loops' own parameter vector: m_w, k_w, c_w, m_r, k_r, c_r, m_s, k_s, c_s, K_H, δ0, P
+    w, tr = WHEEL, TRACK
+    p = np.array(
+        [w.mass, w.suspension_stiffness, w.suspension_damping, tr.rail_mass, tr.pad_stiffness, tr.pad_damping]
+        + [tr.sleeper_mass, tr.ballast_stiffness, tr.ballast_damping]
+        + [params.hertz_constant, params.static_compression, params.static_force]
+    )
     depth = FLAT.depth_for(WHEEL.radius)
     plain_rk4(p, 10, h2, V, 0.1, 0.05, depth, WHEEL.radius)
     plain_rk4_scalar(p, 10, h2, V, 0.1, 0.05, depth, WHEEL.radius)

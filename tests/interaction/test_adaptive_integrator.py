@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from _reference import contact_force, dop853, twodof_rhs
 
 from railvib._validation import RailvibInputError
 from railvib.interaction import simulate_contact
@@ -35,27 +35,10 @@ def test_static_equilibrium_held():
 
 def _dop853_reference(irr, T, tt):
     """Paper eqs. (1)–(2) with the analytic ε(s), DOP853 at rtol 1e-12 (an independent solver)."""
-    w, t = WHEEL, TRACK
-    d0 = (w.static_load / w.hertz_constant) ** (2 / 3)
-
-    def rhs(_t, y):
-        uw, vw, ur, vr, us, vs = y
-        d = d0 + ur - uw - irr.deviation(V * _t, w.radius)
-        df = w.hertz_constant * max(d, 0.0) ** 1.5 - w.static_load
-        pad = t.pad_stiffness * (ur - us) + t.pad_damping * (vr - vs)
-        return [
-            vw,
-            (df - w.suspension_stiffness * uw - w.suspension_damping * vw) / w.mass,
-            vr,
-            (-df - pad) / t.rail_mass,
-            vs,
-            (pad - t.ballast_stiffness * us - t.ballast_damping * vs) / t.sleeper_mass,
-        ]
-
-    sol = solve_ivp(rhs, (0, T), np.zeros(6), method="DOP853", rtol=1e-12, atol=1e-16, dense_output=True, max_step=2e-4)
+    eps = lambda t: irr.deviation(V * t, WHEEL.radius)  # noqa: E731
+    sol = dop853(twodof_rhs(WHEEL, TRACK, eps), (0, T), max_step=2e-4)
     y = sol.sol(tt)
-    d = d0 + y[2] - y[0] - irr.deviation(V * tt, w.radius)
-    return w.hertz_constant * np.maximum(d, 0) ** 1.5, y
+    return contact_force(WHEEL, y, eps(tt)), y
 
 
 def test_converges_in_rtol_to_independent_dop853():
@@ -86,31 +69,14 @@ def test_peak_of_a_flat_against_dop853():
     irr = RoundedFlat(0.06, position=0.08)
     T = 0.03
     ds = simulate_contact(TRACK, WHEEL, V, T, irr, integrator="adaptive", rtol=1e-9)
-    w, t = WHEEL, TRACK
-    d0 = (w.static_load / w.hertz_constant) ** (2 / 3)
-
-    def rhs(_t, y):
-        uw, vw, ur, vr, us, vs = y
-        d = d0 + ur - uw - irr.deviation(V * _t, w.radius)
-        df = w.hertz_constant * max(d, 0.0) ** 1.5 - w.static_load
-        pad = t.pad_stiffness * (ur - us) + t.pad_damping * (vr - vs)
-        return [
-            vw,
-            (df - w.suspension_stiffness * uw - w.suspension_damping * vw) / w.mass,
-            vr,
-            (-df - pad) / t.rail_mass,
-            vs,
-            (pad - t.ballast_stiffness * us - t.ballast_damping * vs) / t.sleeper_mass,
-        ]
-
+    eps = lambda t: irr.deviation(V * t, WHEEL.radius)  # noqa: E731
+    rhs = twodof_rhs(WHEEL, TRACK, eps)
     edges = [(0.08 - 0.03) / V, (0.08 + 0.03) / V, T]
     y0, t0, peak = np.zeros(6), 0.0, 0.0
     for te in edges:
-        sol = solve_ivp(rhs, (t0, te), y0, method="DOP853", rtol=1e-12, atol=1e-16, dense_output=True)
+        sol = dop853(rhs, (t0, te), y0)
         tt = np.linspace(t0, te, 20001)
-        y = sol.sol(tt)
-        d = d0 + y[2] - y[0] - irr.deviation(V * tt, w.radius)
-        peak = max(peak, float((w.hertz_constant * np.maximum(d, 0) ** 1.5).max()))
+        peak = max(peak, float(contact_force(WHEEL, sol.sol(tt), eps(tt)).max()))
         y0, t0 = sol.y[:, -1], te
     assert ds.attrs["peak_contact_force"] == pytest.approx(peak, rel=2e-6)
 

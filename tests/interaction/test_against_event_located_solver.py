@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from _reference import twodof_rhs
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
@@ -39,22 +40,7 @@ def _reference_fresh_flat_envelope(wheel, track, v, length, position, duration):
         return d0 + y[2] - y[0] - eps(t)
 
     def make_rhs(in_contact):
-        def rhs(t, y):
-            uw, vw, ur, vr, us, vs = y
-            d = gap(t, y)
-            f = kh * d * math.sqrt(d) if (in_contact and d > 0) else 0.0
-            df = f - P
-            pad = track.pad_stiffness * (ur - us) + track.pad_damping * (vr - vs)
-            return [
-                vw,
-                (df - wheel.suspension_stiffness * uw - wheel.suspension_damping * vw) / wheel.mass,
-                vr,
-                (-df - pad) / track.rail_mass,
-                vs,
-                (pad - track.ballast_stiffness * us - track.ballast_damping * vs) / track.sleeper_mass,
-            ]
-
-        return rhs
+        return twodof_rhs(wheel, track, eps, in_contact)
 
     breaks = sorted(
         b for b in ((position - R * alpha) / v, position / v, (position + R * alpha) / v) if 0 < b < duration

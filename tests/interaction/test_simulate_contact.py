@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from _reference import contact_force, dop853, twodof_rhs
 
 from railvib._validation import RailvibInputError
 from railvib.interaction import IntegrationError, simulate_contact, simulate_contacts
@@ -61,30 +61,10 @@ def test_against_independent_dop853():
     irr = RoundedFlat(0.06, position=0.08)
     T = 0.03
     ds = simulate_contact(TRACK, WHEEL, V, T, irr, "radial")
-    w, t = WHEEL, TRACK
-    d0 = (w.static_load / w.hertz_constant) ** (2 / 3)
-
-    def rhs(_t, y):
-        uw, vw, ur, vr, us, vs = y
-        eps = irr.deviation(V * _t, w.radius)
-        d = d0 + ur - uw - eps
-        f = w.hertz_constant * max(d, 0.0) ** 1.5
-        df = f - w.static_load
-        pad = t.pad_stiffness * (ur - us) + t.pad_damping * (vr - vs)
-        return [
-            vw,
-            (df - w.suspension_stiffness * uw - w.suspension_damping * vw) / w.mass,
-            vr,
-            (-df - pad) / t.rail_mass,
-            vs,
-            (pad - t.ballast_stiffness * us - t.ballast_damping * vs) / t.sleeper_mass,
-        ]
-
-    sol = solve_ivp(rhs, (0, T), np.zeros(6), method="DOP853", rtol=1e-10, atol=1e-15, dense_output=True)
+    eps = lambda t: irr.deviation(V * t, WHEEL.radius)  # noqa: E731
+    sol = dop853(twodof_rhs(WHEEL, TRACK, eps), (0, T), rtol=1e-10, atol=1e-15)
     tt = np.linspace(0, T, 60001)
-    y = sol.sol(tt)
-    dd = d0 + y[2] - y[0] - irr.deviation(V * tt, w.radius)
-    fref = w.hertz_constant * np.maximum(dd, 0) ** 1.5
+    fref = contact_force(WHEEL, sol.sol(tt), eps(tt))
     # default step (ω_max h = 0.1) and the 50 µm irregularity table: measured 7e-6 (peak) and
     # 4.6e-5 (history, including the linear interpolation of the 0.5 µs reference grid), so
     # 1e-4 and 3e-4 keep a margin of ~6–10 (the former 1e-3 / 2e-3 let a 10x regression pass)

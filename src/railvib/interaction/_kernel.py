@@ -1,10 +1,16 @@
-"""numba hot loop of simulate_contact: fixed-step classical RK4 on the 3-DOF wheel–track system.
+"""numba hot loops of simulate_contact: classical RK4 and adaptive DOPRI5 on the paper's 2-DOF
+track, integrating-factor RK4 on any linear track.
 
 Imported lazily (compiling costs ~1 s once; ``cache=True`` keeps it on disk). ``nogil=True`` so
 that threads run several wheels in parallel.
 
-State (upward positive, from static equilibrium): u_w, v_w (wheel), u_r, v_r (rail),
-u_s, v_s (sleeper). Parameters ``p``: m_w, k_w, c_w, m_r, k_r, c_r, m_s, k_s, c_s, K_H, δ0, P.
+Every loop takes the typed records of :mod:`railvib.interaction.system`: the system's
+(:class:`~railvib.interaction.system.TwoDofRecord` for the 2-DOF loops, whose state is u_w, v_w
+(wheel), u_r, v_r (rail), u_s, v_s (sleeper), upward positive from static equilibrium;
+:class:`~railvib.interaction.system.SystemRecord` for the linear one) and the gap input's
+(:class:`~railvib.interaction.system.GapInput`: ε table, rail roughness, speed law). The loops
+unpack the gap input once into local arrays and hand those to the stage helpers: passing the
+record itself into the helpers of the hot loop measured 2.7x slower per step (numba 0.68).
 """
 
 import math
@@ -127,6 +133,34 @@ def _linear_grid(xv, vals, slopes, x0, dx):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _write_gaps(out, io, col, e, r, s, x_start):
+    """Columns col..col+3 of output row io: ε, r, s and the contact position x."""
+    out[io, col] = e
+    out[io, col + 1] = r
+    out[io, col + 2] = s
+    out[io, col + 3] = x_start + s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _fail(stats, t, peak):
+    """Mark a diverged run (status 1) at the time t [s]."""
+    stats[STATUS] = 1.0
+    stats[FAIL_T] = t
+    stats[PEAK] = peak
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _finish(stats, peak, fmin, loss_t, loss_n, first_loss):
+    """The stats of a completed run."""
+    stats[PEAK] = peak
+    stats[MINF] = fmin
+    stats[LOSS_T] = loss_t
+    stats[LOSS_N] = loss_n
+    stats[FIRST_LOSS] = first_loss
+    stats[STATUS] = 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _step_gaps(
     t,
     h,
@@ -161,25 +195,29 @@ def _step_gaps(
 
 @njit(cache=True, nogil=True, inline="always")
 def _rhs(uw, vw, ur, vr, us, vs, g, q):
-    """Accelerations; g = ε − r is the geometric gap input [m]; q the reduced parameters."""
-    d = q[10] + ur - uw - g
+    """Accelerations (paper eqs. 1–2); g = ε − r is the geometric gap input [m]; q the TwoDofRecord."""
+    d = q.static_compression + ur - uw - g
     f = 0.0
     if d > 0.0:
-        f = q[9] * d * math.sqrt(d)
-    df = f - q[11]
-    pad = q[4] * (ur - us) + q[5] * (vr - vs)
-    aw = (df - q[1] * uw - q[2] * vw) * q[0]
-    ar = (-df - pad) * q[3]
-    as_ = (pad - q[7] * us - q[8] * vs) * q[6]
+        f = q.hertz_constant * d * math.sqrt(d)
+    df = f - q.static_force
+    pad = q.pad_stiffness * (ur - us) + q.pad_damping * (vr - vs)
+    aw = (df - q.wheel_stiffness * uw - q.wheel_damping * vw) * q.inv_wheel_mass
+    ar = (-df - pad) * q.inv_rail_mass
+    as_ = (pad - q.ballast_stiffness * us - q.ballast_damping * vs) * q.inv_sleeper_mass
     return aw, ar, as_, f
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _acc_given_force(uw, vw, ur, vr, us, vs, f, q):
     """Accelerations for a known contact force f (the first RK4 stage reuses the step-end force)."""
-    df = f - q[11]
-    pad = q[4] * (ur - us) + q[5] * (vr - vs)
-    return (df - q[1] * uw - q[2] * vw) * q[0], (-df - pad) * q[3], (pad - q[7] * us - q[8] * vs) * q[6]
+    df = f - q.static_force
+    pad = q.pad_stiffness * (ur - us) + q.pad_damping * (vr - vs)
+    return (
+        (df - q.wheel_stiffness * uw - q.wheel_damping * vw) * q.inv_wheel_mass,
+        (-df - pad) * q.inv_rail_mass,
+        (pad - q.ballast_stiffness * us - q.ballast_damping * vs) * q.inv_sleeper_mass,
+    )
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -188,6 +226,18 @@ def _force_rate(d, vw, vr, gdot, kh):
     if d <= 0.0:
         return 0.0
     return 1.5 * kh * math.sqrt(d) * (vr - vw - gdot)
+
+
+@njit(cache=True, nogil=True)
+def _gap_rate(
+    t, sv, x_start, pt, pv, pa, eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough
+):
+    """dg/dt = (dε/ds − dr/dx)·v(t) [m/s] at the time t and the arc sv."""
+    v = _speed(t, pt, pv, pa)
+    gdot = _periodic_slope(sv, eps_vals, eps_slopes, eps_ds, eps_vals.size) * v
+    if use_rough:
+        gdot -= _grid_slope(x_start + sv, rough_vals, rough_slopes, rough_x0, rough_dx) * v
+    return gdot
 
 
 @njit(cache=True, nogil=True)
@@ -211,45 +261,36 @@ def _rate(
     use_rough,
     kh,
 ):
-    v = _speed(t, pt, pv, pa)
-    gdot = _periodic_slope(sv, eps_vals, eps_slopes, eps_ds, eps_vals.size) * v
-    if use_rough:
-        gdot -= _grid_slope(x_start + sv, rough_vals, rough_slopes, rough_x0, rough_dx) * v
+    """dF/dt [N/s] of the 2-DOF loop at the time t (compression d, wheel and rail velocities, arc sv)."""
+    gdot = _gap_rate(
+        t,
+        sv,
+        x_start,
+        pt,
+        pv,
+        pa,
+        eps_vals,
+        eps_slopes,
+        eps_ds,
+        rough_vals,
+        rough_slopes,
+        rough_x0,
+        rough_dx,
+        use_rough,
+    )
     return _force_rate(d, vw, vr, gdot, kh)
 
 
 @njit(cache=True, nogil=True)
-def integrate(
-    p,
-    y0,
-    n_out,
-    n_sub,
-    h,
-    eps_vals,
-    eps_slopes,
-    eps_ds,
-    rough_vals,
-    rough_slopes,
-    rough_x0,
-    rough_dx,
-    use_rough,
-    pt,
-    pv,
-    ps,
-    x_start,
-    out,
-    stats,
-):
-    """Integrate (n_out − 1)·n_sub RK4 steps of size h, writing every n_sub-th state to out."""
+def integrate(q, y0, n_out, n_sub, h, gi, out, stats):
+    """Integrate (n_out − 1)·n_sub RK4 steps of size h, writing every n_sub-th state to out.
+
+    ``q`` the system's :class:`~railvib.interaction.system.TwoDofRecord`, ``gi`` its
+    :class:`~railvib.interaction.system.GapInput`.
+    """
+    eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough, pt, pv, ps, pa, x_start = gi
     n_eps = eps_vals.size
-    q = p.copy()
-    q[0] = 1.0 / p[0]
-    q[3] = 1.0 / p[3]
-    q[6] = 1.0 / p[6]
-    m = pt.size
-    pa = np.zeros(m)
-    for i in range(m - 1):
-        pa[i] = (pv[i + 1] - pv[i]) / (pt[i + 1] - pt[i])
+    kh = q.hertz_constant
     uw, vw, ur, vr, us, vs = y0[0], y0[1], y0[2], y0[3], y0[4], y0[5]
     k = 0
     s0, k = _arc(0.0, k, pt, pv, ps, pa)
@@ -266,10 +307,7 @@ def integrate(
     out[0, VR] = vr
     out[0, US] = us
     out[0, VS] = vs
-    out[0, EPS] = e0
-    out[0, ROUGH] = r0
-    out[0, S] = s0
-    out[0, X] = x_start + s0
+    _write_gaps(out, 0, EPS, e0, r0, s0, x_start)
     peak = f0
     fmin = f0
     loss_t = 0.0
@@ -279,14 +317,14 @@ def integrate(
     if in_loss:  # out of contact from the start (e.g. a wheel hanging over a deep flat)
         loss_n = 1
         first_loss = 0.0
-    bound = 1.0e3 * p[11]
+    bound = 1.0e3 * q.static_force
     # the last two step ends, for the local maximum of F between samples
     f_1 = f0
     f_2 = f0
     t_1 = 0.0
     t_2 = 0.0
-    d_1 = p[10]
-    d_2 = p[10]
+    d_1 = q.static_compression
+    d_2 = q.static_compression
     vw_1 = vw
     vw_2 = vw
     vr_1 = vr
@@ -341,14 +379,12 @@ def integrate(
             vs += h6 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
             g0 = g_next
             step += 1
-            d = p[10] + ur - uw - g0
+            d = q.static_compression + ur - uw - g0
             f = 0.0
             if d > 0.0:
-                f = p[9] * d * math.sqrt(d)
+                f = kh * d * math.sqrt(d)
             if not (f < bound and abs(uw) < 1.0 and abs(ur) < 1.0 and abs(vw) < 1.0e3):
-                stats[STATUS] = 1.0
-                stats[FAIL_T] = step * h
-                stats[PEAK] = peak
+                _fail(stats, step * h, peak)
                 return io
             if f_1 >= f_2 and f_1 > f and f_1 > 0.0:
                 # sample maximum at the previous step end: refine with the cubic Hermite of F
@@ -370,7 +406,7 @@ def integrate(
                     rough_x0,
                     rough_dx,
                     use_rough,
-                    p[9],
+                    kh,
                 )
                 if fd > 0.0:
                     fd2 = _rate(
@@ -391,7 +427,7 @@ def integrate(
                         rough_x0,
                         rough_dx,
                         use_rough,
-                        p[9],
+                        kh,
                     )
                     fm = _hermite_peak(f_1, fd, h, f, fd2)
                 elif t_1 > t_2:
@@ -413,7 +449,7 @@ def integrate(
                         rough_x0,
                         rough_dx,
                         use_rough,
-                        p[9],
+                        kh,
                     )
                     fm = _hermite_peak(f_2, fd0, h, f_1, fd)
                 else:
@@ -444,16 +480,8 @@ def integrate(
         out[io, VR] = vr
         out[io, US] = us
         out[io, VS] = vs
-        out[io, EPS] = e_next
-        out[io, ROUGH] = r_next
-        out[io, S] = s_next
-        out[io, X] = x_start + s_next
-    stats[PEAK] = peak
-    stats[MINF] = fmin
-    stats[LOSS_T] = loss_t
-    stats[LOSS_N] = loss_n
-    stats[FIRST_LOSS] = first_loss
-    stats[STATUS] = 0.0
+        _write_gaps(out, io, EPS, e_next, r_next, s_next, x_start)
+    _finish(stats, peak, fmin, loss_t, loss_n, first_loss)
     return n_out
 
 
@@ -609,7 +637,7 @@ def _delta_dense(
     t0,
     h,
     kc,
-    p,
+    d0,
     pt,
     pv,
     ps,
@@ -641,7 +669,7 @@ def _delta_dense(
         rough_dx,
         use_rough,
     )
-    return p[10] + _dense(rc, th, 2) - _dense(rc, th, 0) - g
+    return d0 + _dense(rc, th, 2) - _dense(rc, th, 0) - g
 
 
 @njit(cache=True, nogil=True)
@@ -650,7 +678,7 @@ def _delta_max(
     t0,
     h,
     kc,
-    p,
+    d0,
     pt,
     pv,
     ps,
@@ -676,7 +704,7 @@ def _delta_max(
         t0,
         h,
         kc,
-        p,
+        d0,
         pt,
         pv,
         ps,
@@ -697,7 +725,7 @@ def _delta_max(
         t0,
         h,
         kc,
-        p,
+        d0,
         pt,
         pv,
         ps,
@@ -722,7 +750,7 @@ def _delta_max(
                 t0,
                 h,
                 kc,
-                p,
+                d0,
                 pt,
                 pv,
                 ps,
@@ -746,7 +774,7 @@ def _delta_max(
                 t0,
                 h,
                 kc,
-                p,
+                d0,
                 pt,
                 pv,
                 ps,
@@ -770,7 +798,7 @@ def _delta_root(
     t0,
     h,
     kc,
-    p,
+    d0,
     pt,
     pv,
     ps,
@@ -796,7 +824,7 @@ def _delta_root(
             t0,
             h,
             kc,
-            p,
+            d0,
             pt,
             pv,
             ps,
@@ -841,32 +869,7 @@ def _dense_row(rc, j, y, z, h, k0, k2, k3, k4, k5, k6):
 
 
 @njit(cache=True, nogil=True)
-def integrate_adaptive(
-    p,
-    y0,
-    n_out,
-    dt_out,
-    rtol,
-    atol_u,
-    atol_v,
-    h_init,
-    feature_dist,
-    max_steps,
-    eps_vals,
-    eps_slopes,
-    eps_ds,
-    rough_vals,
-    rough_slopes,
-    rough_x0,
-    rough_dx,
-    use_rough,
-    pt,
-    pv,
-    ps,
-    x_start,
-    out,
-    stats,
-):
+def integrate_adaptive(q, y0, n_out, dt_out, rtol, atol_u, atol_v, h_init, feature_dist, max_steps, gi, out, stats):
     """Dormand–Prince 5(4) with step-size control from 0 to (n_out − 1)·dt_out.
 
     Writes the state at t_i = i·dt_out by the DOPRI5 continuous extension. The step is bounded
@@ -875,16 +878,13 @@ def integrate_adaptive(
     the dense output (golden section) when δ has an interior maximum, and the instants where δ
     changes sign are located by bisection, so peak force and loss-of-contact time are those of
     the continuous solution. Returns the number of rows written (< n_out on failure, with
-    ``stats[STATUS] = 1`` for divergence, 2 for a step underflow or too many steps).
+    ``stats[STATUS] = 1`` for divergence, 2 for a step underflow or too many steps). ``q`` the
+    system's :class:`~railvib.interaction.system.TwoDofRecord`, ``gi`` its
+    :class:`~railvib.interaction.system.GapInput`.
     """
-    q = p.copy()
-    q[0] = 1.0 / p[0]
-    q[3] = 1.0 / p[3]
-    q[6] = 1.0 / p[6]
-    m = pt.size
-    pa = np.zeros(m)
-    for i in range(m - 1):
-        pa[i] = (pv[i + 1] - pv[i]) / (pt[i + 1] - pt[i])
+    eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough, pt, pv, ps, pa, x_start = gi
+    kh = q.hertz_constant
+    d0 = q.static_compression
     t_end = (n_out - 1) * dt_out
     y = y0.copy()
     yn = np.empty(6)
@@ -915,16 +915,13 @@ def integrate_adaptive(
     out[0, F] = f0
     for j in range(6):
         out[0, UW + j] = y[j]
-    out[0, EPS] = e0
-    out[0, ROUGH] = r0
-    out[0, S] = s0
-    out[0, X] = x_start + s0
+    _write_gaps(out, 0, EPS, e0, r0, s0, x_start)
     peak = f0
     fmin = f0
     loss_t = 0.0
     loss_n = 0
     first_loss = -1.0
-    d_prev = p[10] + y[2] - y[0] - g0
+    d_prev = d0 + y[2] - y[0] - g0
     rate_a = y[3] - y[1] - gd0
     d_peak = d_prev
     in_loss = f0 <= 0.0
@@ -932,7 +929,7 @@ def integrate_adaptive(
         loss_n = 1
         first_loss = 0.0
     t_loss_start = 0.0
-    bound = 1.0e3 * p[11]
+    bound = 1.0e3 * q.static_force
     t = 0.0
     h = h_init
     io = 1
@@ -1301,9 +1298,7 @@ def integrate_adaptive(
         if last:
             t_new = t_end
         if not (f_new < bound and abs(z0) < 1.0 and abs(z2) < 1.0 and abs(z1) < 1.0e3):
-            stats[STATUS] = 1.0
-            stats[FAIL_T] = t_new
-            stats[PEAK] = peak
+            _fail(stats, t_new, peak)
             stats[N_STEPS] = n_acc
             stats[N_REJECTED] = n_rej
             return io
@@ -1326,7 +1321,7 @@ def integrate_adaptive(
         y[3] = y3
         y[4] = y4
         y[5] = y5
-        d_new = p[10] + yn[2] - yn[0] - g_new
+        d_new = d0 + yn[2] - yn[0] - g_new
         # peak: interior maximum of δ when δ rises at the start and falls at the end; searched
         # on the dense output only if the cubic Hermite of δ comes near the running peak
         s_b, v_b, kc = _arc_any(t_new, kc, pt, pv, ps, pa)
@@ -1344,7 +1339,7 @@ def integrate_adaptive(
                 t,
                 h,
                 kc,
-                p,
+                d0,
                 pt,
                 pv,
                 ps,
@@ -1360,7 +1355,7 @@ def integrate_adaptive(
                 use_rough,
             )
             if dm > 0.0:
-                fm = p[9] * dm * math.sqrt(dm)
+                fm = kh * dm * math.sqrt(dm)
                 if fm > peak:
                     peak = fm
                     d_peak = dm
@@ -1376,7 +1371,7 @@ def integrate_adaptive(
                 t,
                 h,
                 kc,
-                p,
+                d0,
                 pt,
                 pv,
                 ps,
@@ -1434,12 +1429,9 @@ def integrate_adaptive(
             go = eo - ro
             for j in range(6):
                 out[io, UW + j] = _dense(rc, th, j)
-            dl = p[10] + out[io, UR] - out[io, UW] - go
-            out[io, F] = p[9] * dl * math.sqrt(dl) if dl > 0.0 else 0.0
-            out[io, EPS] = eo
-            out[io, ROUGH] = ro
-            out[io, S] = so
-            out[io, X] = x_start + so
+            dl = d0 + out[io, UR] - out[io, UW] - go
+            out[io, F] = kh * dl * math.sqrt(dl) if dl > 0.0 else 0.0
+            _write_gaps(out, io, EPS, eo, ro, so, x_start)
             io += 1
         y0_ = z0
         k0_0 = k6_0
@@ -1462,12 +1454,7 @@ def integrate_adaptive(
         h = h_new
     if in_loss:
         loss_t += t - t_loss_start
-    stats[PEAK] = peak
-    stats[MINF] = fmin
-    stats[LOSS_T] = loss_t
-    stats[LOSS_N] = loss_n
-    stats[FIRST_LOSS] = first_loss
-    stats[STATUS] = 0.0
+    _finish(stats, peak, fmin, loss_t, loss_n, first_loss)
     stats[N_STEPS] = n_acc
     stats[N_REJECTED] = n_rej
     return n_out
@@ -1508,17 +1495,6 @@ def _linear_rate(rec, z, f, gdot):
     return 1.5 * rec.hertz_constant * math.sqrt(d) * (_dot(rec.cm, z) + rec.cn * (f - rec.static_force) - gdot)
 
 
-@njit(cache=True, nogil=True)
-def _gap_rate(
-    t, sv, x_start, pt, pv, pa, eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough
-):
-    v = _speed(t, pt, pv, pa)
-    gdot = _periodic_slope(sv, eps_vals, eps_slopes, eps_ds, eps_vals.size) * v
-    if use_rough:
-        gdot -= _grid_slope(x_start + sv, rough_vals, rough_slopes, rough_x0, rough_dx) * v
-    return gdot
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _hermite(y0, d0h, y1, d1h, th):
     """Cubic Hermite on [0, 1] through (0, y0) and (1, y1) with slopes d0h, d1h (per unit θ)."""
@@ -1528,43 +1504,20 @@ def _hermite(y0, d0h, y1, d1h, th):
 
 
 @njit(cache=True, nogil=True)
-def integrate_linear(
-    rec,
-    z0,
-    n_out,
-    n_sub,
-    h,
-    eps_vals,
-    eps_slopes,
-    eps_ds,
-    rough_vals,
-    rough_slopes,
-    rough_x0,
-    rough_dx,
-    use_rough,
-    pt,
-    pv,
-    ps,
-    x_start,
-    rows,
-    through,
-    out,
-    stats,
-):
+def integrate_linear(rec, z0, n_out, n_sub, h, gi, rows, through, out, stats):
     """(n_out − 1)·n_sub Lawson RK4 steps of size h; every n_sub-th state to out.
 
     Loss of contact: the instants where δ changes sign are interpolated linearly between step
     ends, so its duration is not quantised to the step.
 
     ``out[:, 0]`` is F, ``out[:, 1:m+1]`` the m outputs ``rows·z + through·(F − P)`` (wheel and
-    rail displacement and velocity, ...), then ε, r, s and x (columns m+1..m+4).
+    rail displacement and velocity, ...), then ε, r, s and x (columns m+1..m+4). ``rec`` the
+    system's :class:`~railvib.interaction.system.SystemRecord`, ``gi`` its
+    :class:`~railvib.interaction.system.GapInput`.
     """
+    eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough, pt, pv, ps, pa, x_start = gi
     n = z0.size
     n_eps = eps_vals.size
-    m = pt.size
-    pa = np.zeros(m)
-    for i in range(m - 1):
-        pa[i] = (pv[i + 1] - pv[i]) / (pt[i + 1] - pt[i])
     kh = rec.hertz_constant
     d0 = rec.static_compression
     p_eff = rec.static_force
@@ -1583,14 +1536,11 @@ def integrate_linear(
     d_prev = d0 + _dot(rec.c, z) - g0
     f = _hertz(kh, d_prev)
     n_rows = rows.shape[0]
-    c_eps, c_rough, c_s, c_x = n_rows + 1, n_rows + 2, n_rows + 3, n_rows + 4
+    c_eps = n_rows + 1  # then r, s, x
     out[0, 0] = f
     for j in range(n_rows):
         out[0, 1 + j] = _dot(rows[j], z) + through[j] * (f - p_eff)
-    out[0, c_eps] = e0
-    out[0, c_rough] = r0
-    out[0, c_s] = s0
-    out[0, c_x] = x_start + s0
+    _write_gaps(out, 0, c_eps, e0, r0, s0, x_start)
     peak = f
     fmin = f
     loss_t = 0.0
@@ -1728,9 +1678,7 @@ def integrate_linear(
                     th0 = th1
             d_prev = d
             if not (f < bound and abs(z[0]) < 1.0 and abs(z[1]) < 1.0e3):
-                stats[STATUS] = 1.0
-                stats[FAIL_T] = step * h
-                stats[PEAK] = peak
+                _fail(stats, step * h, peak)
                 return io
             if f_1 >= f_2 and f_1 > f and f_1 > 0.0:
                 # sample maximum at the previous step end: refine with the cubic Hermite of F
@@ -1803,16 +1751,8 @@ def integrate_linear(
         out[io, 0] = f
         for j in range(n_rows):
             out[io, 1 + j] = _dot(rows[j], z) + through[j] * (f - p_eff)
-        out[io, c_eps] = e_next
-        out[io, c_rough] = r_next
-        out[io, c_s] = s_next
-        out[io, c_x] = x_start + s_next
+        _write_gaps(out, io, c_eps, e_next, r_next, s_next, x_start)
     if d_prev <= 0.0:  # still out of contact at the end
         loss_t += (n_out - 1) * n_sub * h - t_loss0
-    stats[PEAK] = peak
-    stats[MINF] = fmin
-    stats[LOSS_T] = loss_t
-    stats[LOSS_N] = loss_n
-    stats[FIRST_LOSS] = first_loss
-    stats[STATUS] = 0.0
+    _finish(stats, peak, fmin, loss_t, loss_n, first_loss)
     return n_out

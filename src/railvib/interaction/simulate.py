@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -44,6 +45,9 @@ from railvib.track.continuous import ContinuousTrack
 from railvib.track.rational import RationalTrack
 from railvib.track.twodof import TwoDofTrack
 from railvib.vehicle.wheel import Wheel
+
+if TYPE_CHECKING:
+    from railvib.interaction.system import TwoDofRecord
 
 __all__ = [
     "simulate_contact",
@@ -143,7 +147,8 @@ class SpeedProfile:
 
 def _linear_frequencies(track: TwoDofTrack, wheel: Wheel, load_factor: float = 3.0) -> np.ndarray:
     """Undamped natural angular frequencies [rad/s] of the system linearised at load_factor·P."""
-    kc = 1.5 * wheel.hertz_constant ** (2.0 / 3.0) * (load_factor * wheel.static_load) ** (1.0 / 3.0)
+    kh = cast(float, wheel.hertz_constant)  # Wheel fills it in when not given
+    kc = 1.5 * kh ** (2.0 / 3.0) * (load_factor * wheel.static_load) ** (1.0 / 3.0)
     kw, kr, ks = wheel.suspension_stiffness, track.pad_stiffness, track.ballast_stiffness
     K = np.array([[kw + kc, -kc, 0.0], [-kc, kc + kr, -kr], [0.0, -kr, kr + ks]])
     m = np.array([wheel.mass, track.rail_mass, track.sleeper_mass])
@@ -151,7 +156,9 @@ def _linear_frequencies(track: TwoDofTrack, wheel: Wheel, load_factor: float = 3
     return np.sqrt(np.clip(np.linalg.eigvalsh(A), 0.0, None))
 
 
-def interaction_track(track, profile: str | ModelProfile | None = None):
+def interaction_track(
+    track: ContinuousTrack | TwoDofTrack | RationalTrack, profile: str | ModelProfile | None = None
+) -> tuple[TwoDofTrack | RationalTrack, ModelProfile]:
     """The track model of the interaction and the profile in force.
 
     A :class:`ContinuousTrack` becomes the profile's ``track_model``: its rational fit over
@@ -295,27 +302,6 @@ def _prepare(
     return geometry, profile, x0, table, h, n_out, n_sub
 
 
-def _params(track2dof: TwoDofTrack, wheel: Wheel) -> np.ndarray:
-    """The 2-DOF loops' parameter vector: m_w, k_w, c_w, m_r, k_r, c_r, m_s, k_s, c_s, K_H, δ0, P."""
-    system = _system(track2dof, wheel)
-    return np.array(
-        [
-            wheel.mass,
-            wheel.suspension_stiffness,
-            wheel.suspension_damping,
-            track2dof.rail_mass,
-            track2dof.pad_stiffness,
-            track2dof.pad_damping,
-            track2dof.sleeper_mass,
-            track2dof.ballast_stiffness,
-            track2dof.ballast_damping,
-            system.hertz_constant,
-            system.static_compression,
-            system.static_force,
-        ]
-    )
-
-
 def _initial_state(system, table, x0, rail_roughness) -> np.ndarray:
     """Static equilibrium with the irregularity under the contact at t = 0 [m, m/s].
 
@@ -328,35 +314,30 @@ def _initial_state(system, table, x0, rail_roughness) -> np.ndarray:
     return system.static_state(g0)
 
 
-def _roughness_args(rail_roughness):
-    """Heights, slopes, start, spacing and the switch of the loops' rail roughness table."""
-    if rail_roughness is None:
-        return np.zeros(2), np.zeros(2), 0.0, 1.0, False
-    return rail_roughness.heights, rail_roughness.slopes, rail_roughness.start, rail_roughness.spacing, True
+def _gap_input(table: IrregularityTable, profile: SpeedProfile, x0: float, rail_roughness: RailRoughness | None):
+    """The loops' :class:`railvib.interaction.system.GapInput` of a run."""
+    from railvib.interaction.system import gap_input
+
+    return gap_input(table, rail_roughness, profile.time, profile.speed, profile.arc, x0)
 
 
-def _run_kernel(params, y0, table, profile, x0, rail_roughness, h, n_out, n_sub):
+def _run_kernel(
+    record: TwoDofRecord,
+    y0: np.ndarray,
+    table: IrregularityTable,
+    profile: SpeedProfile,
+    x0: float,
+    rail_roughness: RailRoughness | None,
+    h: float,
+    n_out: int,
+    n_sub: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The classical RK4 loop on the paper's 2-DOF track (``record``: the system's TwoDofRecord)."""
     from railvib.interaction import _kernel
 
     out = np.empty((n_out, _kernel.N_OUT))
     stats = np.zeros(_kernel.N_STATS)
-    _kernel.integrate(
-        params,
-        y0,
-        n_out,
-        n_sub,
-        h,
-        table.values,
-        table.slopes,
-        table.spacing,
-        *_roughness_args(rail_roughness),
-        profile.time,
-        profile.speed,
-        profile.arc,
-        x0,
-        out,
-        stats,
-    )
+    _kernel.integrate(record, y0, n_out, n_sub, h, _gap_input(table, profile, x0, rail_roughness), out, stats)
     return out, stats
 
 
@@ -379,25 +360,8 @@ def _run_linear(system, table, profile, x0, rail_roughness, h, n_out, n_sub):
         rows[i, 2:], through[i] = track.outputs[name][:2]
     raw = np.empty((n_out, len(names) + 5))
     stats = np.zeros(K.N_STATS)
-    K.integrate_linear(
-        system.record(h),
-        z0,
-        n_out,
-        n_sub,
-        h,
-        table.values,
-        table.slopes,
-        table.spacing,
-        *_roughness_args(rail_roughness),
-        profile.time,
-        profile.speed,
-        profile.arc,
-        x0,
-        rows,
-        through,
-        raw,
-        stats,
-    )
+    gi = _gap_input(table, profile, x0, rail_roughness)
+    K.integrate_linear(system.record(h), z0, n_out, n_sub, h, gi, rows, through, raw, stats)
     out = np.full((n_out, K.N_OUT), np.nan)
     cols = {
         "wheel_displacement": K.UW,
@@ -443,45 +407,22 @@ def _shortest_feature(irregularity, table, wheel, rail_roughness) -> float | Non
 
 
 def _run_kernel_adaptive(
-    params, y0, table, profile, x0, rail_roughness, dt_out, n_out, rtol, feature, h_init, max_steps
+    record, y0, table, profile, x0, rail_roughness, dt_out, n_out, rtol, feature, h_init, max_steps
 ):
     from railvib.interaction import _kernel
 
     out = np.empty((n_out, _kernel.N_OUT))
     stats = np.zeros(_kernel.N_STATS_ADAPTIVE)
-    rv, rs, rx0, rdx, use = _roughness_args(rail_roughness)
-    d0 = params[10]
+    d0 = record.static_compression
     # absolute tolerances: rtol of the static Hertz compression (F error ≈ 1.5 rtol P) and of
     # that compression times the highest linearised angular frequency for the velocities
     omega = DEFAULT_OMEGA_H / h_init  # h_init = 0.1/ω_max (default_time_step without a feature)
     atol_u = rtol * d0
     atol_v = rtol * d0 * omega
     feature_dist = math.inf if feature is None else feature / ADAPTIVE_STEPS_PER_FEATURE
+    gi = _gap_input(table, profile, x0, rail_roughness)
     _kernel.integrate_adaptive(
-        params,
-        y0,
-        n_out,
-        dt_out,
-        rtol,
-        atol_u,
-        atol_v,
-        h_init,
-        feature_dist,
-        max_steps,
-        table.values,
-        table.slopes,
-        table.spacing,
-        rv,
-        rs,
-        rx0,
-        rdx,
-        use,
-        profile.time,
-        profile.speed,
-        profile.arc,
-        x0,
-        out,
-        stats,
+        record, y0, n_out, dt_out, rtol, atol_u, atol_v, h_init, feature_dist, max_steps, gi, out, stats
     )
     return out, stats
 
@@ -604,24 +545,25 @@ def simulate_contact(
        contact area due to roughness", *J. Sound Vib.* 193 (1996) 83–102.
     """
     integrator = check_choice("integrator", integrator, INTEGRATORS)
-    track2dof, prof = interaction_track(track2dof, profile)
+    model, prof = interaction_track(track2dof, profile)
     if contact_geometry is None:
         contact_geometry = prof.contact_geometry
-    if integrator == "adaptive" and not isinstance(track2dof, TwoDofTrack):
+    if integrator == "adaptive" and not isinstance(model, TwoDofTrack):
         raise RailvibInputError(
             "integrator", integrator, "'rk4' with the continuous track ('adaptive' is for the 2-DOF track)"
         )
+    tol = DEFAULT_RTOL if rtol is None else rtol
     if integrator == "adaptive":
-        rtol = DEFAULT_RTOL if rtol is None else check_positive("rtol", rtol, "1")
-        if not 1e-13 <= rtol <= 1e-2:
-            raise RailvibInputError("rtol", rtol, "in [1e-13, 1e-2]")
+        tol = check_positive("rtol", tol, "1")
+        if not 1e-13 <= tol <= 1e-2:
+            raise RailvibInputError("rtol", tol, "in [1e-13, 1e-2]")
     elif rtol is not None:
         raise RailvibInputError("rtol", rtol, "None unless integrator='adaptive'")
     if contact_filter is None and profile is not None:  # an explicit profile decides the filter too
         contact_filter = prof.contact_filter
     patch = _patch_half_length(wheel, contact_filter)
-    geometry, profile, x0, table, h, n_out, n_sub = _prepare(
-        track2dof,
+    geometry, law, x0, table, h, n_out, n_sub = _prepare(
+        model,
         wheel,
         speed,
         duration,
@@ -636,19 +578,19 @@ def simulate_contact(
     )
     if patch is not None and rail_roughness is not None:
         rail_roughness = rail_roughness.contact_filtered(patch)
-    system = _system(track2dof, wheel)
+    system = _system(model, wheel)
     meta = None
     if isinstance(irregularity, WheelIrregularity):
         meta = irregularity.metadata(wheel.radius)
     elif isinstance(irregularity, IrregularityTable):
         meta = {"kind": "table"}
     if integrator == "rk4":
-        if isinstance(track2dof, TwoDofTrack):
+        if isinstance(model, TwoDofTrack):
             out, stats = _run_kernel(
-                _params(track2dof, wheel),
+                system.twodof_record(),
                 _initial_state(system, table, x0, rail_roughness),
                 table,
-                profile,
+                law,
                 x0,
                 rail_roughness,
                 h,
@@ -656,48 +598,48 @@ def simulate_contact(
                 n_sub,
             )
         else:
-            out, stats = _run_linear(system, table, profile, x0, rail_roughness, h, n_out, n_sub)
+            out, stats = _run_linear(system, table, law, x0, rail_roughness, h, n_out, n_sub)
         _check_status(stats, h)
-        ds = _dataset(out, stats, h, n_sub, profile, x0, wheel, track2dof, geometry, meta, rail_roughness, table)
+        ds = _dataset(out, stats, h, n_sub, law, x0, wheel, model, geometry, meta, rail_roughness, table)
         ds.attrs["n_steps"] = int((n_out - 1) * n_sub)
         ds.attrs["n_rejected"] = 0
         ds.attrs["profile"] = prof.name
         return ds
     feature = _shortest_feature(irregularity, table, wheel, rail_roughness)
-    h_init = default_time_step(track2dof, wheel, profile.max_speed, None)
+    h_init = default_time_step(model, wheel, law.max_speed, None)
     n_rk = (n_out - 1) * n_sub
     out, stats = _run_kernel_adaptive(
-        _params(track2dof, wheel),
+        system.twodof_record(),
         _initial_state(system, table, x0, rail_roughness),
         table,
-        profile,
+        law,
         x0,
         rail_roughness,
         h * n_sub,
         n_out,
-        rtol,
+        tol,
         feature,
         h_init,
         10 * n_rk + 100_000,
     )
     if stats[5] == 1.0:
-        raise IntegrationError("rtol", rtol, f"smaller: the adaptive integration diverged at t = {stats[6]:.6g} s")
+        raise IntegrationError("rtol", tol, f"smaller: the adaptive integration diverged at t = {stats[6]:.6g} s")
     if stats[5] != 0.0:
         raise IntegrationError(
             "rtol",
-            rtol,
+            tol,
             f"larger: the adaptive step underflowed or exceeded {10 * n_rk + 100_000} steps at t = {stats[6]:.6g} s",
         )
-    ds = _dataset(out, stats, h, n_sub, profile, x0, wheel, track2dof, geometry, meta, rail_roughness, table)
+    ds = _dataset(out, stats, h, n_sub, law, x0, wheel, model, geometry, meta, rail_roughness, table)
     n_acc, n_rej = int(stats[7]), int(stats[8])
     ds.attrs["integrator"] = "Dormand-Prince 5(4), adaptive step, DOPRI5 dense output"
-    ds.attrs["time_step"] = float(profile.duration / max(n_acc, 1))
+    ds.attrs["time_step"] = float(law.duration / max(n_acc, 1))
     ds.attrs["n_steps"] = n_acc
     ds.attrs["n_rejected"] = n_rej
-    ds.attrs["rtol"] = float(rtol)
+    ds.attrs["rtol"] = float(tol)
     ds.attrs["profile"] = prof.name
     ds.attrs["description"] = ds.attrs["description"].replace(
-        f"RK4, h={h:.4g} s", f"DOPRI5 adaptive, rtol={rtol:.3g}, {n_acc} steps"
+        f"RK4, h={h:.4g} s", f"DOPRI5 adaptive, rtol={tol:.3g}, {n_acc} steps"
     )
     return ds
 

@@ -18,7 +18,9 @@ adding a state to the track's (A, B, C).
 This module gives the right-hand side (:meth:`WheelTrackSystem.rhs`, for reference solvers),
 the linearisation about a contact load (:meth:`WheelTrackSystem.jacobian`), the static state
 with an irregularity under the contact (:meth:`WheelTrackSystem.static_state`) and the typed
-record the numba loop integrates (:meth:`WheelTrackSystem.record`).
+records the numba loops integrate: :meth:`WheelTrackSystem.record` (any linear track,
+integrating-factor RK4), :meth:`WheelTrackSystem.twodof_record` (the paper's 2-DOF track,
+classical RK4 and adaptive DOPRI5) and :func:`gap_input` (the gap input g(t) of all of them).
 
 References
 ----------
@@ -34,13 +36,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
 from railvib._validation import RailvibInputError
 
-__all__ = ["LinearTrack", "WheelTrackSystem", "SystemRecord", "WHEEL_STATES"]
+if TYPE_CHECKING:
+    from railvib.irregularity.geometry import IrregularityTable
+    from railvib.irregularity.rail import RailRoughness
+    from railvib.vehicle import Wheel
+
+__all__ = ["LinearTrack", "WheelTrackSystem", "SystemRecord", "TwoDofRecord", "GapInput", "gap_input", "WHEEL_STATES"]
 
 #: The wheel's states, first in z.
 WHEEL_STATES = ("wheel_displacement", "wheel_velocity")
@@ -94,7 +101,7 @@ class LinearTrack:
     blocks: tuple
     outputs: dict = field(default_factory=dict)
     kind: str = "rational"
-    source: object = None
+    source: Any = None
 
     @property
     def n_states(self) -> int:
@@ -205,6 +212,87 @@ class SystemRecord(NamedTuple):
     static_force: float
 
 
+class TwoDofRecord(NamedTuple):
+    """The paper's wheel on its 2-DOF track, by name, for the scalar loops (eqs. 1–2).
+
+    Built by :meth:`WheelTrackSystem.twodof_record`. Masses are stored as inverses [1/kg] (the
+    loops multiply by them); stiffnesses [N/m], dampings [N s/m], ``hertz_constant`` K_H
+    [N/m^1.5], ``static_compression`` δ0 [m] and ``static_force`` K_H δ0^{3/2} [N] as in
+    :class:`SystemRecord`.
+    """
+
+    inv_wheel_mass: float
+    wheel_stiffness: float
+    wheel_damping: float
+    inv_rail_mass: float
+    pad_stiffness: float
+    pad_damping: float
+    inv_sleeper_mass: float
+    ballast_stiffness: float
+    ballast_damping: float
+    hertz_constant: float
+    static_compression: float
+    static_force: float
+
+
+class GapInput(NamedTuple):
+    """The gap input g(t) = ε(s(t)) − r(x(t)) of the loops, by name (:func:`gap_input`).
+
+    ``eps_vals``, ``eps_slopes`` [m, m/m] on the periodic arc grid of spacing ``eps_ds`` [m]
+    (the irregularity table); ``rough_vals``, ``rough_slopes`` [m, m/m] on the track grid from
+    ``rough_x0`` [m] with spacing ``rough_dx`` [m], used when ``use_rough``; the speed law as
+    knots ``pt`` [s], speeds ``pv`` [m/s], arc lengths ``ps`` [m] and accelerations ``pa``
+    [m/s²] of its linear pieces; ``x_start`` [m], the contact position at t = 0.
+    """
+
+    eps_vals: np.ndarray
+    eps_slopes: np.ndarray
+    eps_ds: float
+    rough_vals: np.ndarray
+    rough_slopes: np.ndarray
+    rough_x0: float
+    rough_dx: float
+    use_rough: bool
+    pt: np.ndarray
+    pv: np.ndarray
+    ps: np.ndarray
+    pa: np.ndarray
+    x_start: float
+
+
+def gap_input(
+    table: IrregularityTable,
+    rail_roughness: RailRoughness | None,
+    time: np.ndarray,
+    speed: np.ndarray,
+    arc: np.ndarray,
+    x_start: float,
+) -> GapInput:
+    """The :class:`GapInput` of a run: the irregularity table, the rail roughness (or none) and
+    the piecewise-linear speed law (knots ``time`` [s], ``speed`` [m/s], ``arc`` [m])."""
+    pt = np.asarray(time, dtype=float)
+    pv = np.asarray(speed, dtype=float)
+    pa = np.zeros(pt.size)
+    pa[:-1] = np.diff(pv) / np.diff(pt)  # constant acceleration of each piece
+    r = rail_roughness
+    return GapInput(
+        eps_vals=table.values,
+        eps_slopes=table.slopes,
+        eps_ds=float(table.spacing),
+        # a smooth rail: a dummy table the loops never read (use_rough False)
+        rough_vals=np.zeros(2) if r is None else r.heights,
+        rough_slopes=np.zeros(2) if r is None else r.slopes,
+        rough_x0=0.0 if r is None else float(r.start),
+        rough_dx=1.0 if r is None else float(r.spacing),
+        use_rough=r is not None,
+        pt=pt,
+        pv=pv,
+        ps=np.asarray(arc, dtype=float),
+        pa=pa,
+        x_start=float(x_start),
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class WheelTrackSystem:
     """One wheel, Hertz contact and a :class:`LinearTrack` (see the module docstring).
@@ -216,7 +304,7 @@ class WheelTrackSystem:
     track : LinearTrack
     """
 
-    wheel: object
+    wheel: Wheel
     track: LinearTrack
 
     @property
@@ -230,7 +318,7 @@ class WheelTrackSystem:
     @property
     def hertz_constant(self) -> float:
         """K_H [N/m^1.5]."""
-        return float(self.wheel.hertz_constant)
+        return float(cast(float, self.wheel.hertz_constant))  # Wheel fills it in when not given
 
     @property
     def static_compression(self) -> float:
@@ -349,6 +437,27 @@ class WheelTrackSystem:
         z[0] = df / kw
         z[2:] = -np.linalg.solve(self.track.A, self.track.B) * df
         return z
+
+    def twodof_record(self) -> TwoDofRecord:
+        """The :class:`TwoDofRecord` of the wheel on the paper's 2-DOF track (``track.kind == "2dof"``)."""
+        tr = self.track.source
+        if self.track.kind != "2dof" or tr is None:
+            raise RailvibInputError("track", self.track.kind, "the paper's 2-DOF track (a TwoDofTrack)")
+        w = self.wheel
+        return TwoDofRecord(
+            1.0 / float(w.mass),
+            float(w.suspension_stiffness),
+            float(w.suspension_damping),
+            1.0 / float(tr.rail_mass),
+            float(tr.pad_stiffness),
+            float(tr.pad_damping),
+            1.0 / float(tr.sleeper_mass),
+            float(tr.ballast_stiffness),
+            float(tr.ballast_damping),
+            self.hertz_constant,
+            self.static_compression,
+            self.static_force,
+        )
 
     def record(self, h: float) -> SystemRecord:
         """The typed record of the hot loop for the step h [s] (matrix exponentials per block)."""
