@@ -1,21 +1,27 @@
 """Benchmark: a sweep on dask.distributed against a plain in-process loop over the same cases.
 
 The cases are the example flat sweep (examples/sweep/flat_sweep.toml: one coach, a fresh flat,
-two sensors, 2 kHz record) cut to --cases cases. Measured in this run, one after the other:
+two sensors, 2 kHz record; about 50 ms of CPU a case) cut to --cases cases. Measured in this
+run, one after the other, each into a new store:
 
-  A. baseline: ``for case in cases: run_scenario(case)`` in this process (warm: kernel built,
-     numba loaded, by one case run first); nothing written;
-  B. ``run_sweep`` on a LocalCluster of 1 worker into a new store (workers warmed the same way
-     first, so A and B compare the per-case cost; cluster start-up is reported apart);
+  A. baseline: a plain loop in this process, ``run_scenario`` for each case and its arrays
+     written into the store (the same store code, so the same bytes: checked below), committed
+     once a second as ``run_sweep`` does; warm (kernel built, numba loaded) by one case first;
+  B. ``run_sweep`` on a LocalCluster of 1 worker (warmed the same way first; cluster start-up
+     is reported apart);
   C. as B on 2 workers.
 
-Printed: cases per second of each, CPU time per case (all processes: the load-independent
-measure of the overhead), the scaling C/B (target >= 1.8x on 2 cores), the per-case
-overhead B/A - 1 (target <= 10 %: scheduling, transfer of the arrays, the store's compressed
-writes and commits), the peak memory of each worker process, the store's size per case, and the
-load average before and after (the machine is shared: a busy machine bends the scaling).
+All three run each case on one thread (BLAS limited to one thread; a passage's wheels in one
+thread): the baseline's CPU time equals its wall time, so a worker process is one core's work
+and two workers can scale to two cores.
 
-Run:  python benchmarks/sweep.py [--cases 40]
+Printed: cases per second of each, and the CPU time per case summed over every process
+(client, scheduler, workers: the measure that a busy machine distorts least), the scaling C/B
+(target >= 1.8x on 2 cores), the per-case overhead B/A - 1 (target <= 10 %), the peak memory
+of each worker process, the store's size per case, and the load average before and after
+(the machine may be shared: a busy machine bends the wall-time figures, not the CPU ones).
+
+Run:  python benchmarks/sweep.py [--cases 200]      (about 40 s on an idle 2-core machine)
 """
 
 from __future__ import annotations
@@ -50,45 +56,68 @@ def _cpu() -> float:
     return t.user + t.system
 
 
-def in_process(sweep):
-    """Wall and CPU seconds of the plain loop."""
+def _peak_rss() -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def in_process(sweep, store_path: Path):
+    """A. The plain loop: wall and CPU seconds, the peak memory of this process."""
     from threadpoolctl import threadpool_limits
 
+    from railvib.datasets import SweepStore
+    from railvib.datasets.store import case_arrays, case_payload
     from railvib.scenario.passage import run_scenario
 
     with threadpool_limits(limits=1):  # the workers' setting: one thread per case
         run_scenario(sweep.cases[0].scenario, workers=1)  # warm up
         t, c = time.perf_counter(), _cpu()
+        store = SweepStore.open(store_path, sweep)
+        last = time.monotonic()
         for case in sweep.cases:
-            run_scenario(case.scenario, workers=1)
-        return time.perf_counter() - t, _cpu() - c
+            ds = run_scenario(case.scenario, workers=1)
+            store.write_cases({case.index: case_payload(case.index, case_arrays(ds, store.dtype), store.layout)})
+            if time.monotonic() - last >= 1.0:
+                store.flush()
+                last = time.monotonic()
+        store.flush()
+        return time.perf_counter() - t, _cpu() - c, _peak_rss()
 
 
-def on_dask(sweep, workers: int, folder: Path):
-    from railvib.datasets import compute_case, local_client, run_sweep
+def on_dask(sweep, workers: int, store_path: Path):
+    """B, C. ``run_sweep`` on a warmed LocalCluster of ``workers`` workers."""
+    from railvib.datasets import compute_cases, local_client, run_sweep
+    from railvib.datasets.store import ChunkLayout
 
     t0 = time.perf_counter()
     with local_client(workers) as client:
         started = time.perf_counter() - t0
         # warm every worker (imports, numba, the kernel) with one case each, as A was warmed
+        first = [(0, sweep.cases[0].scenario)]
+        layout = ChunkLayout.of(sweep)
         warm = [
-            client.submit(compute_case, sweep.cases[0].scenario, None, "float32", pure=False, workers=[w])
+            client.submit(compute_cases, first, None, layout, pure=False, workers=[w])
             for w in client.scheduler_info()["workers"]
         ]
         client.gather(warm)
+        del warm
         warmed = time.perf_counter() - t0 - started
-        store = folder / f"bench{workers}.zarr"
         c0, w0 = _cpu(), sum(client.run(_cpu).values())
-        report = run_sweep(sweep, store, client=client)
-        # CPU of the whole run: this process (client, scheduler, store writes) and the workers
-        cpu = _cpu() - c0 + sum(client.run(_cpu).values()) - w0
-    size = sum(p.stat().st_size for p in store.rglob("*") if p.is_file())
-    return report, started, warmed, size, cpu
+        report = run_sweep(sweep, store_path, client=client)
+        # CPU of the whole run: this process (client, scheduler, nannies, store writes) and the workers
+        cpu = (_cpu() - c0, sum(client.run(_cpu).values()) - w0)
+    assert report.complete, report.failed
+    return report, started, warmed, cpu
+
+
+def _files(path: Path) -> dict:
+    return {p.relative_to(path).as_posix(): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
 
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--cases", type=int, default=40)
+    p.add_argument("--cases", type=int, default=200)
     args = p.parse_args()
     load0 = os.getloadavg()
     sweep = cases_sweep(args.cases)
@@ -98,30 +127,44 @@ def main():
     )
     folder = Path(tempfile.mkdtemp(prefix="railvib-bench-"))
     try:
-        t_loop, cpu_loop = in_process(sweep)
+        t_a, cpu_a, rss_a = in_process(sweep, folder / "a.zarr")
         print(
-            f"A. in-process loop           {t_loop:7.2f} s  {n / t_loop:6.2f} cases/s  (CPU {1e3 * cpu_loop / n:.0f} ms/case)"
+            f"A. plain loop, this process   {t_a:7.2f} s  {n / t_a:6.2f} cases/s  CPU {1e3 * cpu_a / n:5.1f} ms/case"
+            f"  (CPU/wall {cpu_a / t_a:.2f} cores; peak RSS {rss_a / 2**20:.0f} MiB)"
         )
-        results, cpus = {}, {}
+        wall, cpu, peak = {}, {}, {}
         for w in (1, 2):
-            report, started, warmed, size, cpu = on_dask(sweep, w, folder)
-            assert report.complete
-            results[w] = report
-            cpus[w] = cpu
-            mem = ", ".join(f"{m / 2**20:.0f}" for m in sorted(report.worker_peak_memory.values()))
+            report, started, warmed, (client_cpu, worker_cpu) = on_dask(sweep, w, folder / f"{w}.zarr")
+            cpu[w] = client_cpu + worker_cpu
+            wall[w] = report.seconds
+            peak[w] = sorted(report.worker_peak_memory.values())
             print(
-                f"{'BC'[w - 1]}. run_sweep, {w} worker(s)      {report.seconds:7.2f} s  {n / report.seconds:6.2f} cases/s"
-                f"  (cluster start {started:.1f} s, warm-up {warmed:.1f} s; worker peak RSS {mem} MiB;"
-                f" store {size / n / 1024:.0f} KiB/case; CPU {1e3 * cpu / n:.0f} ms/case)"
+                f"{'BC'[w - 1]}. run_sweep, {w} worker(s)      {wall[w]:7.2f} s  {n / wall[w]:6.2f} cases/s"
+                f"  CPU {1e3 * cpu[w] / n:5.1f} ms/case (client {1e3 * client_cpu / n:.1f}, workers {1e3 * worker_cpu / n:.1f})"
+                f"  ({report.tasks} tasks; cluster start {started:.1f} s,"
+                f" warm-up {warmed:.1f} s, not counted)"
             )
-        t1, t2 = results[1].seconds, results[2].seconds
-        print(f"scaling 2 workers / 1 worker: {t1 / t2:.2f}x   (target >= 1.8x)")
+        a = _files(folder / "a.zarr")
+        same = all(_files(folder / f"{w}.zarr") == a for w in (1, 2))
+        size = sum(len(b) for b in a.values())
+        print("stores A, B, C byte-identical:", "yes" if same else "NO")
+        print()
+        print(f"cases/s, 1 worker:               {n / wall[1]:.2f}")
+        print(f"cases/s, 2 workers:              {n / wall[2]:.2f}")
+        print(f"scaling 2 workers / 1 worker:    {wall[1] / wall[2]:.2f}x   (target >= 1.8x)")
         print(
-            f"per-case overhead of run_sweep (1 worker) over the loop: {100 * (t1 / t_loop - 1):+.1f} % wall, "
-            f"{100 * (cpus[1] / cpu_loop - 1):+.1f} % CPU   (target <= 10 %)"
+            f"overhead vs the in-process loop: {100 * (wall[1] / t_a - 1):+.1f} % wall, "
+            f"{100 * (cpu[1] / cpu_a - 1):+.1f} % CPU (1 worker); {100 * (cpu[2] / cpu_a - 1):+.1f} % CPU (2 workers)"
+            "   (target <= 10 %)"
         )
+        print(
+            "peak memory per worker:          "
+            + "; ".join(f"{w} worker(s): " + ", ".join(f"{m / 2**20:.0f}" for m in peak[w]) + " MiB" for w in (1, 2))
+            + f"   (the loop's process: {rss_a / 2**20:.0f} MiB)"
+        )
+        print(f"store bytes per case:            {size / n / 1024:.1f} KiB ({size / n:.0f} B; file content)")
         load1 = os.getloadavg()
-        print(f"load average after {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} (2 cores)")
+        print(f"load average after {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f} ({os.cpu_count()} cores)")
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 

@@ -13,7 +13,7 @@ import numpy as np
 import psutil
 import pytest
 
-from railvib.datasets import SweepStore, compute_case, load_sweep, local_client, open_sweep, run_sweep
+from railvib.datasets import SweepStore, compute_cases, load_sweep, local_client, open_sweep, run_sweep
 
 DATA = Path(__file__).parents[1] / "data"
 SWEEP = DATA / "tiny_sweep.toml"
@@ -127,10 +127,11 @@ def test_tables_export_as_parquet_and_csv(reference, tmp_path):
 def test_a_half_written_case_is_run_again(sweep, reference, tmp_path):
     path = tmp_path / "s.zarr"
     store = SweepStore.open(path, sweep)
-    arrays, _, _ = compute_case(sweep.cases[0].scenario, str(DATA), "float32")
-    store.write_case(0, arrays)
+    ((_, payload, _),) = compute_cases([(0, sweep.cases[0].scenario)], str(DATA), store.layout).outcomes
+    store.write_cases({0: payload})
     assert store.flush() == [0]
     # case 1 crashed mid-way: some of its chunks written (wrong values), no commit; a chunk write left a temp file
+    arrays = {**{k: (d, np.ones((2,) * len(d)), a) for k, (d, a, _, _) in payload.signals.items()}, **payload.small}
     broken = {k: (d, np.zeros_like(v), a) for k, (d, v, a) in list(arrays.items())[:5]}
     for name, (dims, values, attrs) in broken.items():
         store._handle(name, dims, attrs)[(1,) + tuple(slice(0, s) for s in values.shape)] = values

@@ -1,25 +1,31 @@
 """Running a sweep's cases on ``dask.distributed`` into its store.
 
 The process that calls :func:`run_sweep` holds the Dask client and is the store's only writer:
-workers run :func:`compute_case` (one scenario in, arrays out) and the client writes each result
-as it arrives, then commits the case (:class:`railvib.datasets.store.SweepStore`). Cases already
-committed are skipped, so rerunning the same command after a crash or a kill finishes the sweep
-with exactly the cases of an uninterrupted run.
+workers run :func:`compute_cases` (a batch of scenarios in; per case its signal chunks, already
+compressed, and its small arrays out) and the client writes each result as it arrives, then
+commits the cases (:class:`railvib.datasets.store.SweepStore`). Cases already committed are
+skipped, so rerunning the same command after a crash or a kill finishes the sweep with exactly
+the cases of an uninterrupted run.
 
-A worker builds the response kernel of a track/sampling/model once and keeps it
-(:func:`railvib.response.track_kernel` is cached per process); cases are submitted grouped by
-kernel so that a worker rarely needs more than one.
+A task holds several consecutive cases, as many as fill about a second (:class:`_Batches`), so
+that Dask's cost per task is small beside the cases'. A worker builds the response kernel of a
+track/sampling/model once and keeps it (:func:`railvib.response.track_kernel` is cached per
+process); cases are sorted by kernel so that a worker rarely needs more than one.
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import logging
+import os
+import resource
+import statistics
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["run_sweep", "compute_case", "SweepReport", "local_client"]
+__all__ = ["run_sweep", "compute_cases", "BatchResult", "SweepReport", "local_client", "LOCAL_CLUSTER_CONFIG"]
 
 
 @dataclass
@@ -32,38 +38,75 @@ class SweepReport:
     failed: dict = field(default_factory=dict)  #: case index -> one-line reason
     seconds: float = 0.0
     worker_peak_memory: dict = field(default_factory=dict)  #: worker process id -> peak RSS [bytes]
+    tasks: int = 0  #: Dask tasks (batches of cases) run
 
     @property
     def complete(self) -> bool:
         return not self.failed and self.already_done + self.run == self.n_cases
 
 
-def compute_case(scenario, base: str | None, dtype: str):
-    """Run one case (on a worker): the arrays to store, the worker's process id and peak memory [bytes].
+@dataclass
+class BatchResult:
+    """What :func:`compute_cases` returns: per case its payload or a one-line failure, and the worker's state."""
+
+    outcomes: list  #: [(case index, CasePayload or str (why it failed), seconds it took)]
+    pid: int  #: the worker's process id
+    peak_memory: int  #: the worker's peak resident memory so far [bytes]
+
+
+def compute_cases(cases, base: str | None, layout) -> BatchResult:
+    """Run a batch of cases (on a worker, or in this process) one after the other.
 
     Parameters
     ----------
-    scenario : railvib.scenario.PassageScenario
-        The case's validated scenario.
+    cases : list of (int, railvib.scenario.PassageScenario)
+        Case indices and their validated scenarios.
     base : str or None
-        Folder that the scenario's relative file names are relative to.
-    dtype : {"float32", "float64"}
-        Storage type of the signals.
-    """
-    import os
-    import resource
+        Folder that the scenarios' relative file names are relative to.
+    layout : railvib.datasets.store.ChunkLayout
+        How the store chunks and encodes the signals: the worker compresses them, the client
+        only writes the bytes.
 
+    Returns
+    -------
+    BatchResult
+        A case that raises is reported as its one-line reason; the others still run.
+    """
     from threadpoolctl import threadpool_limits
 
-    from railvib.datasets.store import case_arrays
+    from railvib.datasets.store import case_arrays, case_payload
     from railvib.scenario.passage import run_scenario
 
+    folder = None if base is None else Path(base)
+    outcomes: list = []
     # One thread per case: the worker processes are the parallelism. A BLAS on several threads
     # sums in another order, so this also makes the data the same in every process.
     with threadpool_limits(limits=1):
-        ds = run_scenario(scenario, workers=1, base=None if base is None else Path(base))
-    arrays = case_arrays(ds, dtype)
-    return arrays, os.getpid(), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        for index, scenario in cases:
+            t0 = time.perf_counter()
+            try:
+                ds = run_scenario(scenario, workers=1, base=folder)
+                outcome: object = case_payload(index, case_arrays(ds, layout.dtype), layout)
+                del ds  # one case's passage in memory at a time
+            except Exception as exc:  # noqa: BLE001 - reported per case, the batch goes on
+                outcome = _reason(exc)
+            outcomes.append((index, outcome, time.perf_counter() - t0))
+    return BatchResult(outcomes, os.getpid(), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+
+
+def _reason(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())[:300]
+
+
+#: Dask settings of the local cluster: a worker's statistical profiler samples every thread's
+#: stack every 10 ms, and the event-loop and system monitors tick every 20 and 500 ms; on a
+#: case of 50 ms they cost 10-20 % of its CPU (measured: benchmarks/README.md). The sweep needs none.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 @contextlib.contextmanager
@@ -92,25 +135,26 @@ def local_client(workers: int | None = None, scheduler: str | None = None):
         finally:
             client.close()
         return
-    import os
+    import dask
 
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-        memory_limit=0,
-    )
-    try:
-        client = Client(cluster)
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            memory_limit=0,
+        )
         try:
-            yield client
+            client = Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
-    finally:
-        cluster.close()
+            cluster.close()
 
 
 def run_sweep(
@@ -150,13 +194,13 @@ def run_sweep(
         if workers == 0 and client is None and scheduler is None:
             store = SweepStore.open(path, sweep)
             _progress_start(progress, report)
-            _commit(_in_process(pending, base, store.dtype), store, report, progress)
+            _commit(_in_process(pending, base, store.layout), store, report, progress)
         else:
             ctx = contextlib.nullcontext(client) if client is not None else local_client(workers, scheduler)
             with ctx as cl:  # the store is created once the cluster is there
                 store = SweepStore.open(path, sweep)
                 _progress_start(progress, report)
-                _commit(_on_dask(cl, sweep, pending, base, store.dtype), store, report, progress)
+                _commit(_on_dask(cl, sweep, pending, base, store.layout, report), store, report, progress)
     else:
         _progress_start(progress, report)
     report.seconds = time.perf_counter() - start
@@ -168,47 +212,98 @@ def _progress_start(progress, report) -> None:
         progress(report.already_done, report.n_cases)
 
 
-def _in_process(pending, base, dtype):
-    """``(index, result or exception)`` of each case, run one after the other in this process."""
+def _in_process(pending, base, layout):
+    """The :class:`BatchResult` of each case, run one after the other in this process."""
     from railvib.response import track_kernel
 
     # A kernel this process built before, with BLAS on several threads, differs from the
     # workers' in the last bits: build the sweep's kernels afresh, on one thread, as they do.
     track_kernel.cache_clear()
     for case in pending:
-        try:
-            yield case.index, compute_case(case.scenario, base, dtype)
-        except Exception as exc:  # noqa: BLE001 - reported per case, like on Dask
-            yield case.index, exc
+        yield compute_cases([(case.index, case.scenario)], base, layout)
 
 
-def _on_dask(client, sweep, pending, base, dtype):
-    """``(index, result or exception)`` of each case as Dask workers finish them."""
+class _Batches:
+    """How many cases the next Dask task gets (guided self-scheduling).
+
+    A task costs Dask a few milliseconds (scheduling, transfer, the worker's bookkeeping): on a
+    50 ms case that is 10 %. So a task gets as many cases as fill about :attr:`TASK_SECONDS`,
+    measured on the cases done so far (one case per task until then), at most 1/(4 threads)
+    of the cases left, so that the last tasks are single cases and no worker idles long at
+    the end, and at most :attr:`TASK_BYTES` of results (a worker holds a task's results until
+    it returns them).
+    """
+
+    TASK_SECONDS = 1.0
+    TASK_BYTES = 64 * 2**20
+
+    def __init__(self) -> None:
+        self.seconds: collections.deque = collections.deque(maxlen=32)
+        self.nbytes: collections.deque = collections.deque(maxlen=32)
+
+    def learn(self, result: BatchResult) -> None:
+        for _, outcome, seconds in result.outcomes:
+            if not isinstance(outcome, str):
+                self.seconds.append(seconds)
+                self.nbytes.append(outcome.nbytes)
+
+    def size(self, remaining: int, threads: int) -> int:
+        if not self.seconds:
+            return 1
+        # the median: the first case on a worker also builds its kernel
+        by_time = self.TASK_SECONDS / max(statistics.median(self.seconds), 1e-6)
+        by_bytes = self.TASK_BYTES / max(statistics.median(self.nbytes), 1.0)
+        return max(1, min(int(by_time), int(by_bytes), remaining // (4 * threads)))
+
+
+def _on_dask(client, sweep, pending, base, layout, report):
+    """Each :class:`BatchResult` as Dask workers finish them; tasks submitted as others finish,
+    about two per worker thread in flight, each a batch of consecutive cases (same kernel)."""
     from distributed import as_completed
 
     tag = sweep.digest[:12]
-    index_of = {}
-    futures = []
-    for case in pending:
-        fut = client.submit(
-            compute_case, case.scenario, base, dtype, key=f"railvib-case-{tag}-{case.index}", pure=False
-        )
-        index_of[fut.key] = case.index
-        futures.append(fut)
-    done = as_completed(futures)
-    del futures  # as_completed holds them; each is released once written
-    for fut in done:
+    queue = collections.deque(pending)
+    batches = _Batches()
+    running = as_completed()
+    cases_of = {}
+
+    def threads() -> int:
+        return max(1, sum(client.nthreads().values()))
+
+    def submit() -> None:
+        n = threads()
+        while queue and running.count() < 2 * n:
+            k = batches.size(len(queue), n)
+            batch = [queue.popleft() for _ in range(min(k, len(queue)))]
+            fut = client.submit(
+                compute_cases,
+                [(c.index, c.scenario) for c in batch],
+                base,
+                layout,
+                key=f"railvib-cases-{tag}-{batch[0].index}-{len(batch)}",
+                pure=False,
+            )
+            cases_of[fut.key] = [c.index for c in batch]
+            running.add(fut)
+            report.tasks += 1
+
+    submit()
+    for fut in running:
+        indices = cases_of.pop(fut.key)
         try:
-            outcome = fut.result()
-        except Exception as exc:  # noqa: BLE001 - a case that fails is reported, the others still run
-            outcome = exc
-        yield index_of[fut.key], outcome
+            result = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a task that fails is reported, the others still run
+            reason = _reason(exc)
+            result = BatchResult([(i, reason, 0.0) for i in indices], 0, 0)
         fut.release()
+        batches.learn(result)
+        submit()
+        yield result
 
 
-def _commit(outcomes, store, report, progress, every: float = 1.0) -> None:
+def _commit(results, store, report, progress, every: float = 1.0) -> None:
     """Write every finished case; commit the written ones at least every ``every`` seconds (and
-    at the end, also on Ctrl-C); count them; note failures."""
+    at the end, also on Ctrl-C); count them; note failures and the workers' peak memory."""
     n_done = report.already_done
     last = time.monotonic()
 
@@ -221,13 +316,17 @@ def _commit(outcomes, store, report, progress, every: float = 1.0) -> None:
                 progress(n_done, report.n_cases)
 
     try:
-        for index, outcome in outcomes:
-            if isinstance(outcome, BaseException):
-                report.failed[index] = " ".join(f"{type(outcome).__name__}: {outcome}".split())[:300]
-                continue
-            arrays, worker, peak = outcome
-            store.write_case(index, arrays)
-            report.worker_peak_memory[worker] = max(report.worker_peak_memory.get(worker, 0), peak)
+        for result in results:
+            done = {}
+            for index, outcome, _ in result.outcomes:
+                if isinstance(outcome, str):
+                    report.failed[index] = outcome
+                else:
+                    done[index] = outcome
+            store.write_cases(done)
+            if result.pid:
+                mem = report.worker_peak_memory
+                mem[result.pid] = max(mem.get(result.pid, 0), result.peak_memory)
             if time.monotonic() - last >= every:
                 flush()
                 last = time.monotonic()

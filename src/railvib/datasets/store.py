@@ -24,7 +24,9 @@ layouts their sensor count) share one layout: every dimension is padded to the l
 with NaN and the valid lengths are stored per case (``n_samples``, ``n_wheels``, ``n_sensors``).
 The padding costs nothing once compressed (a run of NaN).
 
-Writing and committing: a signal chunk holds one case, written as soon as the case arrives; the
+Writing and committing: a signal chunk holds one case. The worker that ran the case encodes its
+signal chunks (compression is most of a write's cost, and so it runs in parallel: :class:`ChunkLayout`
+gives the worker the arrays' metadata) and the client writes the bytes as they arrive; the
 small per-case arrays (ground truth, per-wheel values, ``committed``) hold blocks of 256 cases
 per chunk, kept whole in memory and written by :meth:`SweepStore.flush` (about once a second),
 ``committed`` last. Chunk files are replaced atomically (written to a temporary name, then
@@ -36,15 +38,19 @@ Only the process that holds the client writes (one writer, no locks); workers re
 
 from __future__ import annotations
 
+import asyncio
+import functools
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from railvib._validation import RailvibInputError
 
-__all__ = ["SweepStore", "case_arrays", "FLAT_KINDS"]
+__all__ = ["SweepStore", "ChunkLayout", "CasePayload", "case_arrays", "case_payload", "FLAT_KINDS"]
 
 #: passage dims -> store dims (``time`` becomes ``sample``: each case has its own time step)
 _DIMS = {"time": "sample", "wheel": "wheel", "sensor": "sensor", "flat": "flat", "impact": "impact"}
@@ -88,6 +94,99 @@ def case_arrays(ds, dtype: str = "float32") -> dict:
     return out
 
 
+@dataclass(frozen=True)
+class ChunkLayout:
+    """The chunking and encoding of a sweep's signal arrays: all a worker needs to encode a case's
+    signal chunks exactly as the store's arrays would (:meth:`encode`).
+
+    ``sizes`` holds the length of every dimension (fixed by the sweep, never by which case came
+    first); a signal chunk holds one case and the whole of every other dimension.
+    """
+
+    n_cases: int
+    sizes: tuple  #: ((dimension, length), ...)
+    dtype: str
+    compression: int
+
+    @classmethod
+    def of(cls, sweep) -> ChunkLayout:
+        cases = sweep.cases
+        sizes = {
+            "sample": max(c.n_samples for c in cases),
+            "wheel": max(c.n_wheels for c in cases),
+            "sensor": max(c.n_sensors for c in cases),
+            "flat": max(max(_n_flats(c.scenario) for c in cases), 1),
+            "impact": 64,
+        }
+        cfg = sweep.config.store
+        return cls(len(cases), tuple(sizes.items()), cfg.dtype, cfg.compression)
+
+    def size(self, dim: str) -> int:
+        return dict(self.sizes)[dim]
+
+    def codec(self):
+        from zarr.codecs import BloscCodec
+
+        return BloscCodec(cname="zstd", clevel=self.compression, shuffle="shuffle")
+
+    def spec(self, dims: tuple, dtype) -> dict[str, Any]:
+        """``create_array`` arguments of an array over ``dims`` (``("case", ...)``)."""
+        shape = (self.n_cases,) + tuple(self.size(d) for d in dims[1:])
+        # a signal chunk holds one case; the small per-case arrays hold a block of cases per chunk
+        chunks = ((1,) if "sample" in dims else (min(_CASE_BLOCK, self.n_cases),)) + shape[1:]
+        return {
+            "shape": shape,
+            "chunks": chunks,
+            "dtype": dtype,
+            "dimension_names": dims,
+            "compressors": self.codec(),
+        }
+
+    def encode(self, index: int, name: str, dims: tuple, values: np.ndarray) -> tuple[str, bytes | None]:
+        """The key and bytes of case ``index``'s chunk of the signal ``name`` over ``("case",) + dims``
+        (``None``: a chunk of nothing but padding, which the store does not write)."""
+        arr, chunks = _encoder(self, name, ("case",) + dims)
+        arr[(index,) + tuple(slice(0, s) for s in values.shape)] = values
+        key = f"{arr.path}/" + arr.metadata.encode_chunk_key((index,) + (0,) * len(dims))
+        buf = chunks.pop(key, None)
+        return key, None if buf is None else buf.to_bytes()
+
+
+@functools.lru_cache(maxsize=32)
+def _encoder(layout: ChunkLayout, name: str, dims: tuple):
+    """An in-memory array with the metadata of the store's array ``name``, and its chunk dict
+    (emptied after every encode: a worker keeps no case's data)."""
+    import zarr
+    from zarr.storage import MemoryStore
+
+    chunks: dict = {}
+    arr = zarr.create_array(MemoryStore(chunks), name=name, fill_value=np.nan, **layout.spec(dims, layout.dtype))
+    return arr, chunks
+
+
+@dataclass
+class CasePayload:
+    """What a worker sends back for one case: its encoded signal chunks and its small arrays."""
+
+    signals: dict  #: name -> (dims, attrs, chunk key, chunk bytes or None)
+    small: dict  #: name -> (dims, values, attrs), as :func:`case_arrays`
+
+    @property
+    def nbytes(self) -> int:
+        return sum(len(b or b"") for *_, b in self.signals.values()) + sum(v.nbytes for _, v, _ in self.small.values())
+
+
+def case_payload(index: int, arrays: dict, layout: ChunkLayout) -> CasePayload:
+    """Split :func:`case_arrays` of case ``index`` into its encoded signal chunks and its small arrays."""
+    signals, small = {}, {}
+    for name, (dims, values, attrs) in arrays.items():
+        if "sample" in dims:
+            signals[name] = (dims, attrs, *layout.encode(index, name, dims, values))
+        else:
+            small[name] = (dims, values, attrs)
+    return CasePayload(signals, small)
+
+
 class SweepStore:
     """A sweep's Zarr store, opened for writing by the one process that holds the client.
 
@@ -102,20 +201,9 @@ class SweepStore:
         self._handles = {}
         self._mem = {}  # small arrays kept whole in memory (this process is the only writer)
         self._pending = {}  # case -> its small arrays, written and committed by flush()
-        cfg = sweep.config.store
-        import zarr
-
-        self._codec = zarr.codecs.BloscCodec(cname="zstd", clevel=cfg.compression, shuffle="shuffle")
-        self.dtype = cfg.dtype
-        cases = sweep.cases
-        #: chunk sizes of every dimension: fixed by the sweep, never by which case came first
-        self.sizes = {
-            "sample": max(c.n_samples for c in cases),
-            "wheel": max(c.n_wheels for c in cases),
-            "sensor": max(c.n_sensors for c in cases),
-            "flat": max(max(_n_flats(c.scenario) for c in cases), 1),
-            "impact": 64,
-        }
+        self.layout = ChunkLayout.of(sweep)
+        self._codec = self.layout.codec()
+        self.dtype = self.layout.dtype
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -246,30 +334,23 @@ class SweepStore:
 
     # ------------------------------------------------------------------ writing
     def _array(self, name, dims, dtype, fill=np.nan, attrs=None):
-        n = len(self.sweep.cases)
-        shape = (n,) + tuple(self.sizes[d] for d in dims[1:])
-        # a signal chunk holds one case; the small per-case arrays hold a block of cases per chunk
-        chunks = ((1,) if "sample" in dims else (min(_CASE_BLOCK, n),)) + shape[1:]
-        return self.group.create_array(
-            name,
-            shape=shape,
-            chunks=chunks,
-            dtype=dtype,
-            fill_value=fill,
-            dimension_names=dims,
-            compressors=self._codec,
-            attributes=attrs or {},
-        )
+        spec = self.layout.spec(dims, dtype)
+        return self.group.create_array(name, fill_value=fill, attributes=attrs or {}, **spec)
 
-    def write_case(self, index: int, arrays: dict) -> None:
-        """Write one case's signals (:func:`case_arrays`) now; keep its small arrays for :meth:`flush`."""
-        signals = {k: v for k, v in arrays.items() if "sample" in v[0]}
-        writes = []
-        for name, (dims, values, attrs) in sorted(signals.items()):
-            arr = self._handle(name, dims, attrs)
-            writes.append((arr, (index,) + tuple(slice(0, s) for s in values.shape), values))
-        _write_all(writes)
-        self._pending[index] = {k: v for k, v in arrays.items() if k not in signals}
+    def write_cases(self, payloads: dict[int, CasePayload]) -> None:
+        """Write the signal chunks of the cases ``index -> payload`` now (each chunk file atomically);
+        keep their small arrays for :meth:`flush`."""
+        from zarr.core.buffer import default_buffer_prototype
+
+        store, proto = self.group.store, default_buffer_prototype().buffer
+        puts = []
+        for index, payload in payloads.items():
+            for name, (dims, attrs, key, data) in sorted(payload.signals.items()):
+                self._handle(name, dims, attrs)
+                # a chunk of nothing but padding is not stored (zarr's rule); one a killed run left goes
+                puts.append(store.delete(key) if data is None else store.set(key, proto.from_bytes(data)))
+            self._pending[index] = payload.small
+        _gather(puts)
 
     def flush(self) -> list[int]:
         """Write the small arrays of the cases written since the last flush, then commit them.
@@ -340,14 +421,17 @@ class SweepStore:
 
 
 def _write_all(writes) -> None:
-    """``arr[sel] = values`` for every write, concurrently (zarr's own event loop); each chunk
-    file is replaced atomically by the store."""
-    import asyncio
+    """``arr[sel] = values`` for every write, concurrently; each chunk file is replaced atomically
+    by the store."""
+    _gather([arr._async_array.setitem(sel, values) for arr, sel, values in writes])
 
+
+def _gather(coroutines) -> None:
+    """Run zarr coroutines concurrently on zarr's own event loop."""
     from zarr.core.sync import sync
 
     async def gather():
-        await asyncio.gather(*(arr._async_array.setitem(sel, values) for arr, sel, values in writes))
+        await asyncio.gather(*coroutines)
 
     sync(gather())
 
