@@ -156,6 +156,20 @@ def test_another_sweep_is_not_resumed_into_a_store(sweep, reference, tmp_path):
         run_sweep(other, reference, workers=0)
 
 
+def test_workers_that_would_not_fit_in_memory_are_refused_before_anything_runs(sweep, tmp_path):
+    from railvib._validation import RailvibInputError
+    from railvib.datasets.execute import worker_memory
+    from railvib.passage.cost import default_limits
+
+    bound = worker_memory(sweep)
+    # one case's estimate (interpreter, kernel, interaction, signals) and a task's results
+    assert max(c.cost.memory for c in sweep.cases) < bound < 2 * max(c.cost.memory for c in sweep.cases)
+    too_many = int(default_limits().memory // bound) + 1
+    with pytest.raises(RailvibInputError, match=f"--workers = {too_many}: must be at most {too_many - 1} here"):
+        run_sweep(sweep, tmp_path / "s.zarr", workers=too_many)
+    assert not (tmp_path / "s.zarr").exists()
+
+
 def test_kill_a_worker_mid_run_nothing_lost_nothing_duplicated(sweep, reference, tmp_path):
     """SIGKILL one worker process by its PID while it runs a case: Dask runs its cases again
     elsewhere; every case is committed once and the store equals the one-process run byte for byte."""
@@ -178,6 +192,8 @@ def test_kill_a_worker_mid_run_nothing_lost_nothing_duplicated(sweep, reference,
     assert killed
     assert report.complete and report.run == len(sweep.cases) and not report.failed
     assert done_seen == list(range(len(sweep.cases) + 1))  # each case committed exactly once
+    # every worker stayed within the estimated bound (two processes: the killed one and its successor may report)
+    assert 0 < max(report.worker_peak_memory.values()) < report.worker_memory_bound
     assert open_sweep(path).cases["committed"].all()
     _assert_same_store(path, reference)  # two workers, one killed == one process
     started = _workers({p.pid for p in psutil.Process().children(recursive=True)} - before)

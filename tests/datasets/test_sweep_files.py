@@ -129,17 +129,53 @@ def test_every_case_is_a_complete_checked_scenario():
             {"axes": [{"key": "wheels.3.axle", "values": [1]}]},
             "axes.0.key = 'wheels.3.axle': must be an existing entry of the base scenario (it has 1 at wheels)",
         ),
+        # a value outside the key's range: refused on the axis, naming the axis' key and the scenario's
         (
-            {"axes": [{"key": "speed.speed_kmh", "values": [5000.0]}]},
-            "case 0 (speed.speed_kmh = 5000): speed.speed_kmh = 5000.0: must be a number in [0.1, 1000] km/h",
+            {"axes": [{"key": "speed.speed_kmh", "values": [60.0, 5000.0]}]},
+            "axes.0.values.1 = 5000.0: must be a number in [0.1, 1000] km/h (speed.speed_kmh)",
         ),
+        # a range that reaches outside, even where the drawn samples would not
+        (
+            {"axes": [{"key": "speed.speed_kmh", "distribution": "uniform", "low": 40.0, "high": 1500.0}]},
+            "axes.0.high = 1500.0: must be a number in [0.1, 1000] km/h (speed.speed_kmh)",
+        ),
+        (
+            {
+                "axes": [
+                    {
+                        "key": "wheels.0.irregularities.0.length_mm",
+                        "distribution": "log_uniform",
+                        "low": 0.01,
+                        "high": 50.0,
+                    }
+                ]
+            },
+            "axes.0.low = 0.01: must be a number in [0.1, 300] mm (wheels.0.irregularities.0.length_mm)",
+        ),
+        (
+            {"axes": [{"key": "speed.speed_kmh", "distribution": "normal", "mean": 80.0, "std": 10.0}]},
+            "axes.0.low = None: must be given (without it the normal distribution draws down to -",
+        ),
+        (
+            {"axes": [{"key": "speed.speed_kmh", "distribution": "normal", "mean": 80.0, "std": 200.0, "low": 0.1}]},
+            "axes.0.high = None: must be given (without it the normal distribution draws up to ",
+        ),
+        (
+            {
+                "derived": [
+                    {"key": "wheels.0.irregularities.0.length_mm", "distribution": "choice", "values": [20.0, -1.0]}
+                ]
+            },
+            "derived.0.values.1 = -1.0: must be a number in [0.1, 300] mm (wheels.0.irregularities.0.length_mm)",
+        ),
+        # a check that depends on the other keys (the axles of the case's train): made on every case
         (
             {"derived": [{"key": "wheels.0.axle", "distribution": "choice", "values": [9]}]},
             "case 0 (wheels.0.axle = 9): wheels.0.axle = 9: must be an axle 1..4 of the train",
         ),
         (
             {"axes": [{"key": "speed.speed_kmh", "values": ["fast"]}]},
-            "case 0 (speed.speed_kmh = 'fast'): speed.speed_kmh = 'fast': ",
+            "axes.0.values.0 = 'fast': must be a valid number",
         ),
         ({"scenario": "missing.toml"}, "scenario = 'missing.toml': must be a scenario file"),
     ],
@@ -172,8 +208,20 @@ def test_validate_and_run_reject_alike_in_one_line(tmp_path, capsys, change, sta
 
 def test_case_error_keeps_the_scenario_error():
     data = tomllib.loads((DATA / "tiny_sweep.toml").read_text())
-    data["axes"][0]["values"] = [60.0, 5000.0]
+    data["axes"][0] = {"key": "wheels.0.axle", "values": [1, 9]}
+    del data["derived"]
     with pytest.raises(SweepCaseError) as info:
         parse_sweep(data, DATA)
-    assert info.value.index == 3  # the first case at 5000 km/h (grid outer, samples inner)
-    assert "must be a number in [0.1, 1000] km/h" in str(info.value)  # the speed range of the scenario
+    assert info.value.index == 3  # the first case with axle 9 (grid outer, samples inner)
+    assert "must be an axle 1..4 of the train" in str(info.value)  # the scenario's own check
+
+
+def test_a_range_inside_the_keys_range_is_accepted():
+    """The bounds themselves are allowed values (a closed range), and a truncated normal inside it."""
+    data = tomllib.loads((DATA / "tiny_sweep.toml").read_text())
+    data["samples"] = 2
+    data["axes"] = [
+        {"key": "speed.speed_kmh", "distribution": "normal", "mean": 80.0, "std": 30.0, "low": 40.0, "high": 160.0},
+        {"key": "wheels.0.irregularities.0.length_mm", "distribution": "uniform", "low": 0.1, "high": 300.0},
+    ]
+    assert len(parse_sweep(data, DATA).cases) == 2

@@ -36,9 +36,13 @@ def _summary(sweep) -> str:
     design = f"grid {n_grid} x {cfg.samples} sample(s)" + (
         f" ({cfg.method}, seed {cfg.seed})" if sampled or cfg.derived else ""
     )
+    from railvib.datasets.execute import worker_memory
+    from railvib.passage.cost import format_bytes
+
     return (
         f"{len(sweep.cases)} cases ({design}); varied: {', '.join(sweep.keys) or 'nothing'}; "
-        f"{groups} response kernel(s); records {min(durations):.2f}-{max(durations):.2f} s"
+        f"{groups} response kernel(s); records {min(durations):.2f}-{max(durations):.2f} s; "
+        f"at most {format_bytes(worker_memory(sweep))} per worker (estimate)"
     )
 
 
@@ -164,9 +168,11 @@ def run(
         report = run_sweep(sweep, output, workers=workers, scheduler=scheduler, progress=progress)
     if not quiet:
         mem = max(report.worker_peak_memory.values(), default=0) / 2**20
+        bound = report.worker_memory_bound / 2**20
         typer.echo(
             f"{report.n_cases} cases: {report.already_done} already in the store, {report.run} run in "
-            f"{report.seconds:.1f} s" + (f", peak worker memory {mem:.0f} MiB" if report.run else "")
+            f"{report.seconds:.1f} s"
+            + (f", peak worker memory {mem:.0f} MiB (estimated bound {bound:.0f} MiB)" if report.run else "")
         )
     if report.failed:
         first = min(report.failed)

@@ -39,6 +39,7 @@ class SweepReport:
     seconds: float = 0.0
     worker_peak_memory: dict = field(default_factory=dict)  #: worker process id -> peak RSS [bytes]
     tasks: int = 0  #: Dask tasks (batches of cases) run
+    worker_memory_bound: float = 0.0  #: :func:`worker_memory` of the sweep [bytes]
 
     @property
     def complete(self) -> bool:
@@ -186,8 +187,12 @@ def run_sweep(
     from railvib.datasets.store import SweepStore
 
     start = time.perf_counter()
+    bound = worker_memory(sweep)
+    local = client is None and scheduler is None and workers != 0
+    if local:
+        workers = _local_workers(workers, bound)  # refused before anything is written
     done = SweepStore.committed_in(path, sweep)  # checks the path; creates nothing yet
-    report = SweepReport(n_cases=len(sweep.cases), already_done=int(done.sum()))
+    report = SweepReport(n_cases=len(sweep.cases), already_done=int(done.sum()), worker_memory_bound=bound)
     pending = sorted((c for c in sweep.cases if not done[c.index]), key=lambda c: (c.kernel_group, c.index))
     if pending:
         base = None if sweep.base is None else str(sweep.base)
@@ -205,6 +210,49 @@ def run_sweep(
         _progress_start(progress, report)
     report.seconds = time.perf_counter() - start
     return report
+
+
+def worker_memory(sweep) -> float:
+    """A bound on one worker's peak memory [bytes] while it runs the sweep.
+
+    A worker holds one case at a time (:class:`railvib.passage.cost.CostEstimate` of the
+    largest: the interpreter and libraries, its interaction runs and signals), the response
+    kernels it keeps (at most as many as the sweep needs and the kernel cache holds, each
+    the largest) and the finished cases of one task (:attr:`_Batches.TASK_BYTES`).
+    """
+    from railvib.response import track_kernel
+
+    parts = [c.cost.parts for c in sweep.cases if c.cost is not None]
+    if not parts:
+        return 0.0
+    kernels = min(len({c.kernel_group for c in sweep.cases}), track_kernel.cache_info().maxsize or 1)
+    return (
+        max(p["base"][0] for p in parts)
+        + kernels * max(p["kernel"][0] for p in parts)
+        + max(p["interaction"][0] + p["signals"][0] for p in parts)
+        + _Batches.TASK_BYTES
+    )
+
+
+def _local_workers(workers: int | None, bound: float) -> int:
+    """Worker processes of the local cluster: ``workers``, or one per core; refused (one line
+    naming ``--workers``) when that many would not fit in the memory a run may take."""
+    from railvib._validation import RailvibInputError
+    from railvib.passage.cost import default_limits, format_bytes
+
+    limit = default_limits().memory
+    fits = max(1, int(limit // bound)) if bound > 0 else 1 << 30
+    if workers is None:
+        return max(1, min(os.cpu_count() or 1, fits))
+    if workers * bound > limit:
+        raise RailvibInputError(
+            "--workers",
+            workers,
+            f"at most {fits} here: a worker may take up to {format_bytes(bound)} (the largest case, its "
+            f"kernels, a task's results), {workers} of them {format_bytes(workers * bound)} > "
+            f"{format_bytes(limit)} (half of this machine's memory)",
+        )
+    return workers
 
 
 def _progress_start(progress, report) -> None:

@@ -214,6 +214,7 @@ class SweepCase:
     n_wheels: int
     n_sensors: int
     kernel_group: str  #: cases with the same group share one response kernel
+    cost: Any = None  #: railvib.passage.cost.CostEstimate of running the case on one thread
 
     def scenario_toml(self) -> str:
         return self.scenario.to_toml()
@@ -358,6 +359,63 @@ def _kernel_group(scenario) -> str:
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
 
 
+#: the largest quantile an axis is evaluated at (``value(u)`` takes u in [0, 1))
+_U_MAX = 1.0 - 2.0**-53
+
+
+def _extremes(axis: AxisConfig) -> list[tuple[str, Any, str]]:
+    """The values an axis can take at its extremes: ``(its key in the sweep file, value, note)``.
+
+    Every value of a list; ``low`` and ``high`` of a range; for a normal distribution without
+    ``low`` (``high``) the lowest (highest) value it draws, named by the missing key.
+    """
+    if axis.distribution in (None, "choice"):
+        return [(f"values.{j}", v, "") for j, v in enumerate(axis.values or [])]
+    out = []
+    for bound, u, way in (("low", 0.0, "down"), ("high", _U_MAX, "up")):
+        given = getattr(axis, bound)
+        if given is not None:
+            out.append((bound, given, ""))
+        else:  # an unbounded normal: the furthest value the inverse transform can give
+            far = axis.value(u)
+            out.append((bound, far, f"given (without it the normal distribution draws {way} to {far:.6g})"))
+    return out
+
+
+def _check_range(where: str, axis: AxisConfig, base_data: dict, parts: tuple) -> None:
+    """Refuse an axis that can give its key a value outside the key's range in the scenario
+    schema, as the scenario refuses it, naming the axis' own key
+    (``axes.1.high = 5000.0: must be a number in [0.1, 1000] km/h (speed.speed_kmh)``).
+
+    Every extreme value (:func:`_extremes`) is set into the base scenario and validated there;
+    only an error of this key counts. These ranges do not depend on the other keys; the checks
+    that do (an axle of the train, the critical speed of the track) are made on every case.
+    """
+    from pydantic import ValidationError
+
+    from railvib.scenario.errors import validate
+
+    for name, value, note in _extremes(axis):
+        data = copy.deepcopy(base_data)
+        _set(data, parts, value, f"{where}.key", axis.key)
+        try:
+            validate(data)
+        except ValidationError as exc:
+            allowed = next((_pydantic_allowed(e) for e in exc.errors() if tuple(e["loc"][: len(parts)]) == parts), None)
+            if allowed is None:
+                continue  # another key of the base (the cases' checks report it)
+            if note:
+                raise RailvibInputError(f"{where}.{name}", None, f"{note}, and {axis.key} must be {allowed}") from None
+            raise RailvibInputError(f"{where}.{name}", value, f"{allowed} ({axis.key})") from None
+        except RailvibInputError:
+            continue
+
+
+def _pydantic_allowed(err) -> str:
+    msg = " ".join(str(err.get("msg", "")).split())
+    return msg.removeprefix("Value error, ").removeprefix("Input should be ").removeprefix("must be ")
+
+
 def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None) -> Sweep:
     """Validate a sweep given as a dict (the parsed TOML); expand and fully check every case.
 
@@ -378,6 +436,7 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
         for the first case that is not a valid scenario.
     """
     from railvib.scenario.errors import validate
+    from railvib.scenario.limits import check_scenario_cost
     from railvib.scenario.passage import parse_scenario
     from railvib.scenario.track import read_toml
 
@@ -401,6 +460,9 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
     for table, entries in (("axes", config.axes), ("derived", config.derived)):
         for i, axis in enumerate(entries):
             paths[axis.key] = (f"{table}.{i}.key", _check_key(f"{table}.{i}.key", axis.key))
+    for table, entries in (("axes", config.axes), ("derived", config.derived)):
+        for i, axis in enumerate(entries):
+            _check_range(f"{table}.{i}", axis, base_data, paths[axis.key][1])
     cases = []
     for index, values in enumerate(_design(config)):
         case_data = copy.deepcopy(base_data)
@@ -410,6 +472,8 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
         try:
             scenario = parse_scenario(case_data, scenario_base)
             prepared = scenario.prepare(scenario_base)
+            # refused as `railvib validate` refuses it (a worker runs a case on one thread)
+            cost = check_scenario_cost(scenario, prepared, workers=1)
         except Exception as exc:
             if _is_user_error(exc):
                 raise SweepCaseError(index, values, exc) from exc
@@ -424,6 +488,7 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
                 n_wheels=int(prepared.train.n_wheels),
                 n_sensors=len(scenario.simulated_sensors()[0]),
                 kernel_group=_kernel_group(scenario),
+                cost=cost,
             )
         )
     if text is None:
