@@ -29,7 +29,7 @@ def _summary(sweep) -> str:
     n_grid = 1
     for a in cfg.axes:
         if a.distribution is None:
-            n_grid *= len(a.values)
+            n_grid *= len(a.grid)
     sampled = [a for a in cfg.axes if a.distribution is not None]
     groups = len({c.kernel_group for c in sweep.cases})
     durations = [(c.n_samples - 1) * c.scenario.sampling.output_step for c in sweep.cases]

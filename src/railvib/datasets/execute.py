@@ -24,6 +24,7 @@ import statistics
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, cast
 
 __all__ = ["run_sweep", "compute_cases", "BatchResult", "SweepReport", "local_client", "LOCAL_CLUSTER_CONFIG"]
 
@@ -225,7 +226,8 @@ def worker_memory(sweep) -> float:
     parts = [c.cost.parts for c in sweep.cases if c.cost is not None]
     if not parts:
         return 0.0
-    kernels = min(len({c.kernel_group for c in sweep.cases}), track_kernel.cache_info().maxsize or 1)
+    cached = cast(Any, track_kernel).cache_info().maxsize or 1  # the kernels a process keeps
+    kernels = min(len({c.kernel_group for c in sweep.cases}), cached)
     return (
         max(p["base"][0] for p in parts)
         + kernels * max(p["kernel"][0] for p in parts)

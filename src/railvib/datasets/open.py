@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,9 +32,9 @@ class SweepData:
     """
 
     path: Path
-    data: object
-    cases: object
-    wheels: object
+    data: Any  #: xarray.Dataset
+    cases: Any  #: pandas.DataFrame
+    wheels: Any  #: pandas.DataFrame
 
     def case(self, index: int):
         """Case ``index`` as a passage-like Dataset: padding removed, ``time`` [s] as coordinate."""

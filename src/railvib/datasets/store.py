@@ -44,7 +44,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -81,7 +81,7 @@ def case_arrays(ds, dtype: str = "float32") -> dict:
         var = ds[name].variable
         if not set(var.dims) <= set(_DIMS):
             continue
-        attrs = {k: v for k, v in var.attrs.items() if isinstance(v, (str, int, float))}
+        attrs: dict[str, Any] = {k: v for k, v in var.attrs.items() if isinstance(v, (str, int, float))}
         if name == "flat_kind":
             codes = [FLAT_KINDS.index(k) if k in FLAT_KINDS else -1 for k in np.asarray(var.values).tolist()]
             values = np.asarray(codes, dtype=np.float64)
@@ -198,9 +198,9 @@ class SweepStore:
         self.path = path
         self.group = group
         self.sweep = sweep
-        self._handles = {}
-        self._mem = {}  # small arrays kept whole in memory (this process is the only writer)
-        self._pending = {}  # case -> its small arrays, written and committed by flush()
+        self._handles: dict[str, Any] = {}
+        self._mem: dict[str, np.ndarray] = {}  # small arrays kept whole in memory (this process is the only writer)
+        self._pending: dict[int, dict] = {}  # case -> its small arrays, written and committed by flush()
         self.layout = ChunkLayout.of(sweep)
         self._codec = self.layout.codec()
         self.dtype = self.layout.dtype
@@ -217,7 +217,7 @@ class SweepStore:
         return np.zeros(len(sweep.cases), dtype=bool)
 
     @classmethod
-    def _existing(cls, path: Path, sweep, mode: str):
+    def _existing(cls, path: Path, sweep, mode: Literal["r", "r+"]):
         import zarr
 
         if not (path / "zarr.json").is_file():
@@ -231,7 +231,9 @@ class SweepStore:
                 "a store of this sweep to resume, or a new path (it holds another sweep or another "
                 "version of this one; its cases would not match)",
             )
-        return group, np.asarray(group["committed"][:], dtype=bool)
+        committed = group["committed"]
+        assert isinstance(committed, zarr.Array)
+        return group, np.asarray(committed[:], dtype=bool)
 
     @staticmethod
     def _check_new(path: Path) -> None:

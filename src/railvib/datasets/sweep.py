@@ -97,17 +97,16 @@ class AxisConfig(BaseModel):
             raise PydanticCustomError(
                 "axis_keys", "distribution = {d} takes no {e}", {"d": repr(self.distribution), "e": ", ".join(extra)}
             )
-        if self.distribution in ("uniform", "log_uniform") and not self.low < self.high:
-            raise PydanticCustomError(
-                "axis_range", "low = {lo} must be < high = {hi}", {"lo": self.low, "hi": self.high}
-            )
-        if self.distribution == "log_uniform" and self.low <= 0:
-            raise PydanticCustomError("axis_range", "low = {lo} must be > 0 for log_uniform", {"lo": self.low})
+        # the keys a distribution needs are there (checked above); an open side of a normal is infinite
+        lo = -math.inf if self.low is None else self.low
+        hi = math.inf if self.high is None else self.high
+        if self.distribution in ("uniform", "log_uniform") and not lo < hi:
+            raise PydanticCustomError("axis_range", "low = {lo} must be < high = {hi}", {"lo": lo, "hi": hi})
+        if self.distribution == "log_uniform" and lo <= 0:
+            raise PydanticCustomError("axis_range", "low = {lo} must be > 0 for log_uniform", {"lo": lo})
         if self.distribution == "normal":
-            if self.std <= 0:
+            if self.std is not None and self.std <= 0:
                 raise PydanticCustomError("axis_range", "std = {s} must be > 0", {"s": self.std})
-            lo = -math.inf if self.low is None else self.low
-            hi = math.inf if self.high is None else self.high
             if not lo < hi:
                 raise PydanticCustomError("axis_range", "low = {lo} must be < high = {hi}", {"lo": lo, "hi": hi})
         return self
@@ -116,18 +115,28 @@ class AxisConfig(BaseModel):
         """The value at the quantile ``u`` in [0, 1) of this axis' distribution."""
         d = self.distribution
         if d == "choice":
-            return self.values[min(int(u * len(self.values)), len(self.values) - 1)]
-        if d == "uniform":
-            return float(self.low + u * (self.high - self.low))
-        if d == "log_uniform":
-            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
+            values = self.grid
+            return values[min(int(u * len(values)), len(values) - 1)]
+        low, high = self.low, self.high
+        if d in ("uniform", "log_uniform"):
+            assert low is not None and high is not None  # checked by the validator
+            if d == "uniform":
+                return float(low + u * (high - low))
+            return float(math.exp(math.log(low) + u * (math.log(high) - math.log(low))))
         from scipy.stats import norm
 
+        assert self.mean is not None and self.std is not None  # checked by the validator
+        mean, std = self.mean, self.std
         # truncated normal by inverse transform: u maps to [Φ(a), Φ(b)]
-        a = 0.0 if self.low is None else float(norm.cdf((self.low - self.mean) / self.std))
-        b = 1.0 if self.high is None else float(norm.cdf((self.high - self.mean) / self.std))
+        a = 0.0 if low is None else float(norm.cdf((low - mean) / std))
+        b = 1.0 if high is None else float(norm.cdf((high - mean) / std))
         p = min(max(a + u * (b - a), 1e-300), 1.0 - 1e-16)
-        return float(self.mean + self.std * norm.ppf(p))
+        return float(mean + std * norm.ppf(p))
+
+    @property
+    def grid(self) -> list[Any]:
+        """``values`` (a grid axis' or a choice's; empty for the other distributions)."""
+        return list(self.values or [])
 
 
 class StoreConfig(BaseModel):
@@ -173,7 +182,7 @@ class SweepFile(BaseModel):
                         {"t": table, "i": i, "k": repr(axis.key), "o": seen[axis.key]},
                     )
                 seen[axis.key] = f"{table}.{i}"
-        n_grid = math.prod(len(a.values) for a in self.axes if a.distribution is None)
+        n_grid = math.prod([len(a.grid) for a in self.axes if a.distribution is None])
         if n_grid * self.samples > 1_000_000:
             raise PydanticCustomError(
                 "n_cases",
@@ -339,7 +348,7 @@ def _design(config: SweepFile) -> list[dict]:
     else:
         u = np.zeros((n, 0))
     cases = []
-    for point in itertools.product(*[a.values for a in grid]):
+    for point in itertools.product(*[a.grid for a in grid]):
         for row in u:
             values = {a.key: v for a, v in zip(grid, point, strict=True)}
             values.update({a.key: a.value(float(q)) for a, q in zip(sampled, row, strict=True)})
@@ -370,7 +379,7 @@ def _extremes(axis: AxisConfig) -> list[tuple[str, Any, str]]:
     ``low`` (``high``) the lowest (highest) value it draws, named by the missing key.
     """
     if axis.distribution in (None, "choice"):
-        return [(f"values.{j}", v, "") for j, v in enumerate(axis.values or [])]
+        return [(f"values.{j}", v, "") for j, v in enumerate(axis.grid)]
     out = []
     for bound, u, way in (("low", 0.0, "down"), ("high", _U_MAX, "up")):
         given = getattr(axis, bound)
@@ -441,6 +450,7 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
     from railvib.scenario.track import read_toml
 
     config = validate(data, SweepFile)
+    scenario_base: Path | None
     if isinstance(config.scenario, str):
         path = Path(config.scenario)
         if not path.is_absolute() and base is not None:
@@ -478,14 +488,15 @@ def parse_sweep(data: dict, base: Path | None = None, *, text: str | None = None
             if _is_user_error(exc):
                 raise SweepCaseError(index, values, exc) from exc
             raise
-        plan = prepared.plan
+        plan: Any = prepared.plan
+        train: Any = prepared.train
         cases.append(
             SweepCase(
                 index=index,
                 parameters=values,
                 scenario=scenario,
                 n_samples=int(round(plan.duration / plan.output_step)) + 1,
-                n_wheels=int(prepared.train.n_wheels),
+                n_wheels=int(train.n_wheels),
                 n_sensors=len(scenario.simulated_sensors()[0]),
                 kernel_group=_kernel_group(scenario),
                 cost=cost,
