@@ -76,7 +76,7 @@ def remove_stale_temporaries(target: Path) -> list[Path]:
     A run killed with SIGKILL (or by the machine going down) cannot remove its temporary file;
     the next write to the same path removes it. Temporaries of live processes are kept.
     """
-    removed = []
+    removed: list[Path] = []
     head = _TMP_PREFIX.format(name=target.name, pid="").removesuffix("-")
     folder = target.parent if str(target.parent) else Path(".")
     try:

@@ -230,11 +230,12 @@ def import_record(data_path: str | os.PathLike, description):
         data = _read_mat(path)
     else:
         raise RailvibInputError("data", str(path), "a .csv or .mat file")
-    rows, n = [], None
+    rows: list[np.ndarray] = []
+    n = 0
     for i, c in enumerate(desc.channels):
         col = c.column or c.name
         x = _column(data, col, f"channels.{i}.column", path)
-        if n is None:
+        if i == 0:
             n = x.size
         elif x.size != n:
             raise RailvibInputError(f"channels.{i}.column", col, f"{n} samples like channels.0 (it has {x.size})")
@@ -261,6 +262,8 @@ def import_record(data_path: str | os.PathLike, description):
             raise RailvibInputError("sample_rate", fs, f"the rate of time_column {desc.time_column!r}, {fs_t:.6g} Hz")
         fs = fs if fs is not None else float(f"{fs_t:.9g}")
         t0 = float(t[0])
+    if fs is None:  # pragma: no cover - the description requires sample_rate or time_column
+        raise RailvibInputError("sample_rate", None, "given, or a time_column")
     ac_time = ac_pos = None
     if desc.axle_counter is not None:
         a = desc.axle_counter
@@ -268,7 +271,7 @@ def import_record(data_path: str | os.PathLike, description):
         times = (
             np.asarray(a.times, dtype=float)
             if a.times is not None
-            else _column(data, a.column, "axle_counter.column", path)
+            else _column(data, str(a.column), "axle_counter.column", path)
         )
         ac_time = np.sort(times - t0) if a.column is not None and desc.time_column is not None else np.sort(times)
         duration = (n - 1) / fs

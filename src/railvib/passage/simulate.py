@@ -49,6 +49,7 @@ __all__ = [
     "assemble",
     "QUANTITIES",
     "WEB_BRIDGE_SPACING",
+    "web_bridge_spacings",
     "ModelOptions",
     "ResponseOptions",
     "SamplingOptions",
@@ -67,7 +68,7 @@ _QUANTITY_META = {
     "web_shear_strain": (
         "rail_web_shear_strain",
         "1",
-        "shear strain at the rail web's neutral axis (a +-45 deg bridge of gauge spacing WEB_BRIDGE_SPACING), sign of dM/dx",
+        "shear strain at the rail web's neutral axis (a +-45 deg bridge of gauge spacing web_bridge_spacing), sign of dM/dx",
     ),
     "sleeper_acceleration": (
         "sleeper_acceleration",
@@ -252,6 +253,19 @@ def _fit(track: Any) -> Any:
     from railvib.interaction.simulate import interaction_track
 
     return interaction_track(track)[0]
+
+
+def web_bridge_spacings(spacing: Any, n_sensors: int) -> np.ndarray:
+    """Per-sensor web-bridge spacing [m]: ``spacing`` (a number or one per sensor, > 0), or
+    :data:`~railvib.passage.superpose.WEB_BRIDGE_SPACING` for every sensor when None."""
+    if spacing is None:
+        return np.full(n_sensors, WEB_BRIDGE_SPACING)
+    s = check_array("web_bridge_spacing", np.full(n_sensors, spacing) if np.ndim(spacing) == 0 else spacing)
+    if s.size != n_sensors:
+        raise RailvibInputError("web_bridge_spacing", list(s), f"one spacing [m] or {n_sensors}, one per sensor")
+    if np.any(s <= 0) or np.any(s > 2.0):
+        raise RailvibInputError("web_bridge_spacing", list(s), "spacings 0 < s <= 2 m")
+    return np.array(s, dtype=float)
 
 
 def passage_inputs(
@@ -444,6 +458,7 @@ def simulate_passage(
     sampling: SamplingOptions = SamplingOptions(),
     execution: ExecutionOptions = ExecutionOptions(),
     plan: PassagePlan | None = None,
+    web_bridge_spacing: Any = None,
     attrs: dict | None = None,
 ) -> xr.Dataset:
     """Simulate a train passing fixed sensors: contact forces per wheel, rail signals per sensor.
@@ -495,6 +510,10 @@ def simulate_passage(
     plan : PassagePlan, optional
         The record plan when the caller made it already (a scenario does, to check it before
         the run); :func:`plan_passage` of the inputs and ``sampling`` otherwise.
+    web_bridge_spacing : float or array_like, optional
+        Spacing [m] of the two ±45° gauge pairs of each web shear bridge (one number, or one
+        per sensor); :data:`~railvib.passage.superpose.WEB_BRIDGE_SPACING` by default. Written
+        to the passage as ``web_bridge_spacing`` (sensor) when ``web_shear_strain`` is simulated.
     attrs : dict, optional
         Extra global attributes (e.g. the scenario).
 
@@ -535,11 +554,18 @@ def simulate_passage(
         )
     forces = run_wheels(inputs, setup, plan, sampling.time_step, execution)
     t = _time.perf_counter()
-    signals, response_attrs = superpose(track, forces, inputs.sensors, inputs.quantities, setup.kernel)
+    spacing = web_bridge_spacings(web_bridge_spacing, inputs.sensors.size)
+    signals, response_attrs = superpose(track, forces, inputs.sensors, inputs.quantities, setup.kernel, spacing)
     response_seconds = _time.perf_counter() - t
     if execution.progress:
         execution.progress("response", 1, 1)
     ds = assemble(inputs, setup, plan, forces, signals)
+    if "web_shear_strain" in inputs.quantities:
+        ds["web_bridge_spacing"] = (
+            "sensor",
+            spacing,
+            {"units": "m", "long_name": "spacing of the two +-45 deg gauge pairs of the web shear bridge"},
+        )
     timings = {
         **(
             {}
@@ -614,7 +640,7 @@ def assemble(
         ds[name] = (
             ("sensor", "time"),
             values,
-            {"units": unit, "long_name": long_name.replace("WEB_BRIDGE_SPACING", f"{WEB_BRIDGE_SPACING:g} m")},
+            {"units": unit, "long_name": long_name},
         )
     ds["speed"] = ("time", law(time), {"units": "m s-1", "long_name": "train speed"})
     ds["wheel_vehicle"] = (

@@ -39,6 +39,7 @@ def superpose(
     sensors: np.ndarray,
     quantities: Sequence[str],
     kernel: Mapping[str, Any],
+    bridge_spacing: np.ndarray | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """(sensor, time) signals of every quantity, and how the response was computed.
 
@@ -55,6 +56,8 @@ def superpose(
     kernel : mapping
         ``damping``, ``band_limit``, ``max_frequency`` of :func:`railvib.response.rail_response`
         (only those given).
+    bridge_spacing : numpy.ndarray, optional
+        Web shear bridges' gauge-pair spacing per sensor [m]; :data:`WEB_BRIDGE_SPACING` by default.
 
     Returns
     -------
@@ -79,7 +82,7 @@ def superpose(
         if q in RAIL_QUANTITIES:
             signals[q] = _response_values(resp, q, sensors.size, time.size)
         else:
-            signals[q] = _track_quantity(track, time, force, position, sensors, q, kernel)
+            signals[q] = _track_quantity(track, time, force, position, sensors, q, kernel, bridge_spacing)
     return signals, attrs
 
 
@@ -91,6 +94,7 @@ def _track_quantity(
     sensors: np.ndarray,
     quantity: str,
     kernel: Mapping[str, Any],
+    bridge_spacing: np.ndarray | None = None,
 ) -> np.ndarray:
     """(sensor, time) signal of a quantity that needs a kernel other than the rail's displacement.
 
@@ -99,7 +103,8 @@ def _track_quantity(
     whose kernel :mod:`railvib.response.grids` builds from them), with the same
     damping and band limit as the rail signals; the web shear strain from the foot strain at
     the two ends of the bridge: ``γ = Q/(I t_w G) · (M(x + s/2) − M(x − s/2)) / s`` with
-    ``M = EI ε_foot / c_f`` and ``s`` = :data:`WEB_BRIDGE_SPACING`.
+    ``M = EI ε_foot / c_f`` and ``s`` the bridge's spacing (``bridge_spacing`` per sensor,
+    :data:`WEB_BRIDGE_SPACING` by default).
 
     References
     ----------
@@ -112,8 +117,9 @@ def _track_quantity(
     tagged = ResponseTrack.of(track, "sleeper" if quantity == "sleeper_acceleration" else "rail_foot_bending_strain")
     slot = "acceleration" if quantity == "sleeper_acceleration" else "displacement"
     x = np.asarray(sensors, dtype=float)
+    s = np.full(x.size, WEB_BRIDGE_SPACING) if bridge_spacing is None else np.asarray(bridge_spacing, dtype=float)
     if quantity == "web_shear_strain":
-        x = np.concatenate([x + 0.5 * WEB_BRIDGE_SPACING, x - 0.5 * WEB_BRIDGE_SPACING])
+        x = np.concatenate([x + 0.5 * s, x - 0.5 * s])
     r = rail_response(tagged, time, force, position, x, quantities=(slot,), **kernel)
     values = _response_values(r, slot, x.size, np.asarray(time).size)
     if quantity != "web_shear_strain":
@@ -121,7 +127,7 @@ def _track_quantity(
     sec = get_rail_section()
     n = values.shape[0] // 2
     moment_per_strain = track.bending_stiffness / sec.foot_distance
-    return (values[:n] - values[n:]) / WEB_BRIDGE_SPACING * moment_per_strain * sec.shear_strain_per_force
+    return np.asarray((values[:n] - values[n:]) / s[:, None] * moment_per_strain * sec.shear_strain_per_force)
 
 
 def _response_values(resp: Any, quantity: str, n_sensor: int, n_time: int) -> np.ndarray:

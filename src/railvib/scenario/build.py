@@ -149,6 +149,19 @@ def _check_sensors(scenario) -> None:
             if passage_quantity(q) not in QUANTITIES:
                 known = ", ".join(p if p.startswith("sleeper_") else f"rail_{p}" for p in QUANTITIES)
                 raise RailvibInputError(f"sensors.{i}.quantity", q, f"a quantity the passage simulates: {known}")
+    bridges: dict[float, tuple[int, float]] = {}
+    for i, c in enumerate(scenario.sensors):
+        spacing = getattr(c.build("_"), "bridge_spacing", None)
+        if spacing is None:
+            continue
+        if c.position in bridges and bridges[c.position][1] != spacing:
+            j, other = bridges[c.position]
+            raise RailvibInputError(
+                f"sensors.{i}.bridge_spacing",
+                spacing,
+                f"{other:g} like sensors.{j} at the same position (one signal per position)",
+            )
+        bridges.setdefault(c.position, (i, spacing))
     counters = [i for i, c in enumerate(scenario.sensors) if c.kind == "axle_counter"]
     if len(counters) > 1:
         raise RailvibInputError(
@@ -244,6 +257,7 @@ def passage_arguments(
         sampling=_sampling(scenario),
         execution=ExecutionOptions(skip_smooth=m.skip_smooth, parallel=m.parallel, workers=workers, progress=progress),
         plan=plan,
+        web_bridge_spacing=scenario.web_bridge_spacings(),
         attrs={
             "title": scenario.title,
             "description": scenario.description,

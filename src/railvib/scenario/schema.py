@@ -230,6 +230,7 @@ _CHANNEL_KEYS = (
     "highpass_frequency",
     "resonance_frequency",
     "resonance_q",
+    "bridge_spacing",
 )
 
 
@@ -254,6 +255,8 @@ class SensorConfig(ScenarioModel):
     resonance_frequency: Annotated[float, Range(0.0, 1000000.0, "Hz")] | None = None
     resonance_q: Annotated[float, Range(0.0, 10000.0, "-", lo_open=True)] | None = None
     jitter: Annotated[float, Range(0.0, 1.0, "s")] | None = None
+    #: gauge-pair spacing of a web shear bridge [m] (kind strain_bridge, quantity rail_web_shear_strain)
+    bridge_spacing: Annotated[float, Range(0.0, 2.0, "m", lo_open=True)] | None = None
 
     @model_validator(mode="after")
     def _keys_of_kind(self) -> SensorConfig:
@@ -275,6 +278,11 @@ class SensorConfig(ScenarioModel):
                     "sensor_keys",
                     "kind = '{kind}' measures {allowed}, not quantity = '{q}'",
                     {"kind": self.kind, "allowed": " or ".join(SENSOR_KINDS[self.kind]), "q": self.quantity},
+                )
+            if self.bridge_spacing is not None and self.quantity != "rail_web_shear_strain":
+                raise PydanticCustomError(
+                    "sensor_keys",
+                    "bridge_spacing is a key of kind = 'strain_bridge' with quantity = 'rail_web_shear_strain' only",
                 )
         return self
 
@@ -502,6 +510,23 @@ class PassageScenario(ScenarioModel):
         if not quantities:
             quantities = ["displacement"]
         return positions, ["+".join(labels[x]) for x in positions], quantities
+
+    def web_bridge_spacings(self) -> list[float] | None:
+        """The web shear bridges' spacing [m] at each position of :meth:`simulated_sensors`
+        (the default where no bridge is), or None when no ``[[sensors]]`` entry gives one.
+
+        Two bridges at one position must have one spacing (the passage simulates one signal
+        per position); :func:`railvib.scenario.build.check_scenario` says so when they do not.
+        """
+        if isinstance(self.sensors, SensorsConfig) or not any(c.bridge_spacing is not None for c in self.sensors):
+            return None
+        from railvib.passage.superpose import WEB_BRIDGE_SPACING
+
+        by_position: dict[float, float] = {}
+        for c in self.sensors:
+            if c.quantity == "rail_web_shear_strain":
+                by_position.setdefault(c.position, WEB_BRIDGE_SPACING if c.bridge_spacing is None else c.bridge_spacing)
+        return [by_position.get(x, WEB_BRIDGE_SPACING) for x in self.simulated_sensors()[0]]
 
     def to_toml(self) -> str:
         """This scenario as TOML text (defaults written out); parsing it gives the scenario back."""

@@ -18,33 +18,55 @@ An axle counter (wheel detector) gives each axle's passing time at its position,
 timing jitter. Every random draw comes from ``numpy.random.SeedSequence([seed, crc32(name)])``:
 same seed and sensor name, same noise, whatever other sensors the set has.
 
-Typical values (defaults of :data:`SENSOR_DEFAULTS`, docs/records.md):
+Typical values (defaults of :data:`SENSOR_DEFAULTS`, docs/records.md). What each rests on is
+said; **assumption** marks a value that is not a datasheet's or a standard's:
 
 * accelerometer on the rail foot — an IEPE piezoelectric accelerometer of the PCB Piezotronics
   352C33 class: 0.5 Hz high-pass (±5 % band 0.5 Hz–10 kHz), mounted resonance ≥ 50 kHz, range
-  ±50 g, broadband resolution 0.00015 g rms over 1 Hz–10 kHz (≈ 1.5e-5 m s⁻²/√Hz) [1]_; the
-  mounting lowers the resonance [2]_. Rail-foot installations for impacts use higher ranges
-  (±500 g), with proportionally more noise.
+  ±50 g, broadband resolution 0.00015 g rms over 1 Hz–10 kHz [1]_. These are the figures the
+  manufacturer's sheet is commonly quoted with; the sheet itself could not be retrieved with
+  the literature search available here, so they are **not independently verified**. The noise
+  density 1.5e-5 m s⁻²/√Hz follows from the resolution if the noise is white over the 10 kHz
+  band (0.00015 g × 9.81 / √10⁴) — an **assumption**: a real sheet's spectral noise rises at
+  low frequency, which the 1/f corner at 10 Hz (**assumption**) stands for. The resonance's
+  quality factor Q = 30 is an **assumption** (a lightly damped piezoelectric element; no sheet
+  gives it). A piezoelectric accelerometer's low-frequency response is a first-order
+  high-pass set by its discharge time constant [2]_; the mounting lowers the resonance [3]_.
+  Rail-foot installations for impacts use higher ranges (±500 g, as in
+  ``examples/wayside_sensors.toml``), with proportionally more noise (**assumption**).
 * strain bridge — a full Wheatstone bridge of four active 350 Ω foil gauges (gauge factor ≈ 2)
-  at 5 V excitation behind an instrumentation amplifier of ~10 nV/√Hz: strain noise
-  ≈ 10 nV/√Hz / (5 V · 2) = 1e-9 /√Hz [3]_ [4]_; range ±2000 µε.
-* displacement — a laser/LVDT rail-displacement transducer, range ±5 mm, noise 1e-7 m/√Hz.
-* axle counter — timing jitter 0.1 ms (a wheel sensor's switching point moves by a few mm at
-  line speed; cf. the detection accuracy requirements of EN 50617-2 [5]_).
-* acquisition — a 24-bit delta-sigma card with an anti-alias filter whose pass band ends at
-  ≈ 0.45 fs (NI 9234 class [6]_), modelled by an order-6 Butterworth at 0.4 fs.
+  at 5 V excitation [4]_: its output is ``V_ex · k · ε`` for a bending bridge, so an input
+  noise ``e_n`` is a strain noise ``e_n / (V_ex k)``. The bridge's own Johnson noise is
+  √(4 k_B T R) = 2.4 nV/√Hz for 350 Ω at 20 °C [5]_; the amplifier's ~10 nV/√Hz
+  (**assumption**: a typical instrumentation amplifier) dominates, giving
+  10 nV/√Hz / (5 V · 2) = 1e-9 /√Hz. Range ±2000 µε (**assumption**: a foil gauge's usual
+  linear range is far wider; the conditioning sets it).
+* displacement — a laser/LVDT rail-displacement transducer, range ±5 mm, noise 1e-7 m/√Hz
+  (**assumption**: representative, no sheet checked).
+* axle counter — timing jitter 0.1 ms (**assumption**: a wheel sensor's switching point moves
+  by a few mm at line speed; EN 50617-2 [6]_ states the detection requirements of axle
+  counters, not this figure).
+* acquisition — a 24-bit delta-sigma card with analog prefiltering, 1.652–51.2 kS/s (NI 9234
+  [7]_); its digital anti-alias filter is modelled by an order-6 Butterworth at 0.4 fs
+  (**assumption**: the card's filter is a linear-phase FIR whose pass band ends near 0.45 fs;
+  the Butterworth is causal and has its delay, which this model keeps).
 
 References
 ----------
-.. [1] PCB Piezotronics, Model 352C33 ICP® accelerometer, installation and specification sheet.
-.. [2] ISO 5348:2021, Mechanical vibration and shock — Mechanical mounting of accelerometers.
-.. [3] K. Hoffmann, *An Introduction to Stress Analysis and Transducer Design using Strain
+.. [1] PCB Piezotronics, Model 352C33 ICP® accelerometer, specification sheet (quoted values,
+   not verified here).
+.. [2] The Modal Shop (PCB Piezotronics), "Accelerometer frequency range: a tale of two
+   specs" (the low-frequency response of an ICP accelerometer as a first-order high-pass of
+   its discharge time constant), modalshop.com, calibration/learn/accelerometers.
+.. [3] ISO 5348:2021, Mechanical vibration and shock — Mechanical mounting of accelerometers.
+.. [4] K. Hoffmann, *An Introduction to Stress Analysis and Transducer Design using Strain
    Gauges*, HBM, 2012 (bridge circuits, ±45° shear bridges, noise).
-.. [4] H. Nyquist, "Thermal agitation of electric charge in conductors", *Phys. Rev.* 32
-   (1928) 110–113 (Johnson noise of the bridge, 2.4 nV/√Hz for 350 Ω at 20 °C).
-.. [5] EN 50617-2:2015, Railway applications — Technical parameters of train detection systems
+.. [5] H. Nyquist, "Thermal agitation of electric charge in conductors", *Phys. Rev.* 32
+   (1928) 110–113 (Johnson noise √(4 k_B T R)).
+.. [6] EN 50617-2:2015, Railway applications — Technical parameters of train detection systems
    for the interoperability of the trans-European railway system — Part 2: Axle counters.
-.. [6] National Instruments, NI 9234 datasheet (24-bit, 51.2 kS/s, anti-aliasing filter).
+.. [7] National Instruments, NI-9234 Specifications (24-bit delta-sigma ADC with analog
+   prefiltering, data rates 1.652–51.2 kS/s), ni.com/docs, ni-9234-specs.
 """
 
 from __future__ import annotations
@@ -147,6 +169,11 @@ class Sensor:
         Mounted resonance [Hz]; 0: none.
     resonance_q : float or None, optional
         Quality factor of the mounted resonance [-].
+    bridge_spacing : float or None, optional
+        For ``quantity = "rail_web_shear_strain"`` only: the spacing [m] of the bridge's two ±45°
+        gauge pairs, which measure the mean shear between them
+        (:data:`railvib.passage.superpose.WEB_BRIDGE_SPACING` by default); the passage must have
+        been simulated with it (``simulate_passage(..., web_bridge_spacing=...)``).
 
     Defaults of the optional parameters are the kind's :data:`SENSOR_DEFAULTS`.
     """
@@ -162,6 +189,7 @@ class Sensor:
     highpass_frequency: float | None = None
     resonance_frequency: float | None = None
     resonance_q: float | None = None
+    bridge_spacing: float | None = None
 
     def __post_init__(self):
         kind = check_choice("kind", self.kind, tuple(SENSOR_KINDS))
@@ -199,11 +227,20 @@ class Sensor:
                 object.__setattr__(self, key, check_positive(key, getattr(self, key)))
         if (self.resonance_frequency is None) != (self.resonance_q is None):
             raise RailvibInputError("resonance_q", self.resonance_q, "given together with resonance_frequency")
+        if quantity == "rail_web_shear_strain":
+            from railvib.passage.superpose import WEB_BRIDGE_SPACING
+
+            spacing = WEB_BRIDGE_SPACING if self.bridge_spacing is None else self.bridge_spacing
+            object.__setattr__(self, "bridge_spacing", check_positive("bridge_spacing", spacing, "m"))
+        elif self.bridge_spacing is not None:
+            raise RailvibInputError(
+                "bridge_spacing", self.bridge_spacing, "given only with quantity = 'rail_web_shear_strain'"
+            )
 
     @property
     def units(self) -> str:
         """Units of the channel (CF/UDUNITS)."""
-        return RECORD_QUANTITIES[self.quantity]
+        return RECORD_QUANTITIES[str(self.quantity)]
 
     def response(self, f) -> np.ndarray:
         """Frequency response of the transducer ``(1 + gain_error) H_hp(f) H_res(f)`` [-].
@@ -214,8 +251,8 @@ class Sensor:
 
         References
         ----------
-        .. [1] ISO 5348:2021 (mounted resonance); PCB Piezotronics, "Low frequency response of
-           ICP sensors" (first-order discharge time constant).
+        .. [1] ISO 5348:2021 (mounted resonance); The Modal Shop, "Accelerometer frequency
+           range: a tale of two specs" (first-order discharge time constant).
         """
         f = np.asarray(f, dtype=float)
         h = np.full(f.shape, 1.0 + self.gain_error, dtype=complex)
@@ -352,12 +389,15 @@ def sensor_response(ideal, simulation_rate: float, sensor: Sensor, acquisition: 
     m = acquisition.decimation(simulation_rate)
     record_rate = simulation_rate / m
     n = x.size
+    # resolved in Sensor.__post_init__ (None only before it)
+    noise_density = sensor.noise_density or 0.0
+    full_scale = math.inf if sensor.range is None else float(sensor.range)
     filtered = (
         sensor.highpass_frequency is not None
         or sensor.resonance_frequency is not None
         or acquisition.anti_alias_order > 0
     )
-    noisy = sensor.noise_density > 0
+    noisy = noise_density > 0
     if filtered or noisy:
         # linear (not circular) filtering: zero padding beyond the record; starting from the
         # static state, the signals are ~0 at both ends of a passage
@@ -366,9 +406,9 @@ def sensor_response(ideal, simulation_rate: float, sensor: Sensor, acquisition: 
         spec = sfft.rfft(x, n_pad) * sensor.response(f)
         if noisy:
             rng = _rng(acquisition.seed, sensor.name)
-            white = rng.standard_normal(n_pad) * math.sqrt(sensor.noise_density**2 * simulation_rate / 2.0)
+            white = rng.standard_normal(n_pad) * math.sqrt(noise_density**2 * simulation_rate / 2.0)
             w = sfft.rfft(white)
-            w *= np.sqrt(noise_psd(f, 1.0, sensor.flicker_corner))
+            w *= np.sqrt(noise_psd(f, 1.0, sensor.flicker_corner or 0.0))
             w[0] = 0.0  # no DC offset
             spec = spec + w
         if acquisition.anti_alias_order > 0:
@@ -377,12 +417,12 @@ def sensor_response(ideal, simulation_rate: float, sensor: Sensor, acquisition: 
     else:
         y = x * (1.0 + sensor.gain_error)
     y = y[::m]
-    if math.isfinite(sensor.range):
-        y = np.clip(y, -sensor.range, sensor.range)
+    if math.isfinite(full_scale):
+        y = np.clip(y, -full_scale, full_scale)
         if acquisition.adc_bits is not None:
-            q = 2.0 * sensor.range / 2.0**acquisition.adc_bits
-            y = np.clip(np.round(y / q) * q, -sensor.range, sensor.range)
-    return y
+            q = 2.0 * full_scale / 2.0**acquisition.adc_bits
+            y = np.clip(np.round(y / q) * q, -full_scale, full_scale)
+    return np.asarray(y)
 
 
 def axle_passing_times(time, contact_position, position: float) -> np.ndarray:
@@ -398,6 +438,21 @@ def axle_passing_times(time, contact_position, position: float) -> np.ndarray:
         if x[0] <= position <= x[-1] and x[-1] > x[0]:
             out.append(float(np.interp(position, x, t)))
     return np.sort(np.array(out))
+
+
+def _check_bridge_spacing(passage, sensor: Sensor) -> None:
+    """A web shear bridge's spacing must be the one the passage was simulated with."""
+    if sensor.bridge_spacing is None or "web_bridge_spacing" not in passage:
+        return
+    pos = np.asarray(passage["sensor_position"].values, dtype=float)
+    i = int(np.argmin(np.abs(pos - sensor.position)))
+    simulated = float(passage["web_bridge_spacing"].values[i])
+    if abs(simulated - sensor.bridge_spacing) > 1e-9 * simulated:
+        raise RailvibInputError(
+            f"{sensor.name}.bridge_spacing",
+            sensor.bridge_spacing,
+            f"the spacing the passage simulated at x = {sensor.position:g} m, {simulated:g} m",
+        )
 
 
 def _signal_at(passage, position: float, quantity: str) -> np.ndarray:
@@ -473,10 +528,12 @@ def measure(passage, sensors: Sequence, acquisition: Acquisition | None = None, 
         raise RailvibInputError("sensors", names, "distinct names")
     rows, clipped = [], []
     for s in channels:
-        ideal = _signal_at(passage, s.position, s.quantity)
+        ideal = _signal_at(passage, s.position, str(s.quantity))
+        _check_bridge_spacing(passage, s)
         y = sensor_response(ideal, sim_rate, s, acquisition)
         rows.append(y)
-        clipped.append(float(np.mean(np.abs(y) >= s.range)) if math.isfinite(s.range) else 0.0)
+        full_scale = math.inf if s.range is None else float(s.range)
+        clipped.append(float(np.mean(np.abs(y) >= full_scale)) if math.isfinite(full_scale) else 0.0)
     m = acquisition.decimation(sim_rate)
     ac_time = ac_pos = None
     if counters:
@@ -490,7 +547,7 @@ def measure(passage, sensors: Sequence, acquisition: Acquisition | None = None, 
         sim_rate / m,
         [s.name for s in channels],
         [s.position for s in channels],
-        [s.quantity for s in channels],
+        [str(s.quantity) for s in channels],
         axle_counter_time=ac_time,
         axle_counter_position=ac_pos,
         channel_attrs={
@@ -510,6 +567,10 @@ def measure(passage, sensors: Sequence, acquisition: Acquisition | None = None, 
             "channel_gain_error": (
                 [s.gain_error for s in channels],
                 {"units": "1", "long_name": "relative sensitivity error"},
+            ),
+            "channel_bridge_spacing": (
+                [np.nan if s.bridge_spacing is None else s.bridge_spacing for s in channels],
+                {"units": "m", "long_name": "gauge-pair spacing of a web shear bridge (NaN for other channels)"},
             ),
             "channel_clipped_fraction": (
                 clipped,
