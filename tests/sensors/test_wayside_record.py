@@ -1,6 +1,7 @@
 """Issue 10's "done when": the wayside example (two foot strain bridges, two accelerometers, an
-axle counter) gives a record with noise at the specified density, clipping where the range is
-exceeded, no ground truth, and a truth file beside it; the record splits into every axle."""
+axle counter), on the default profile, gives a record with noise at the specified density,
+clipping where the range is exceeded, no ground truth, and a truth file beside it; the record
+splits into every axle (every axle of a 6-coach train at 30-160 km/h: test_axle_windows.py)."""
 
 from __future__ import annotations
 
@@ -101,7 +102,12 @@ def test_seeded_and_byte_identical(site, tmp_path):
 
 
 def test_every_axle_of_the_record(site):
+    # on the default profile (causal damping), with the axle counter and without it (from the
+    # two foot strain bridges 2 m apart; SG1 clips at its peaks, which are then flat-topped)
     _, _, passage, rec = site
-    w = axle_windows(rec)
-    assert w.method == "axle_counter" and w.n_axles == passage.sizes["wheel"] == 8
-    np.testing.assert_allclose(w.axle_speed, 80 / 3.6, rtol=0.02)
+    spacing = np.diff(passage["axle_offset"].values)
+    for r, method in ((rec, "axle_counter"), (rec.drop_vars("axle_counter_time"), "peaks")):
+        w = axle_windows(r)
+        assert w.method == method and w.n_axles == passage.sizes["wheel"] == 8
+        np.testing.assert_allclose(w.axle_speed, 80 / 3.6, rtol=0.02)
+        np.testing.assert_allclose(w.axle_spacing, spacing, atol=0.1)
