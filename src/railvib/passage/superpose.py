@@ -124,7 +124,7 @@ def _track_quantity(
     values = _response_values(r, slot, x.size, np.asarray(time).size)
     if quantity != "web_shear_strain":
         return values
-    sec = get_rail_section()
+    sec = get_rail_section(track.rail_section)  # the track's rail
     n = values.shape[0] // 2
     moment_per_strain = track.bending_stiffness / sec.foot_distance
     return np.asarray((values[:n] - values[n:]) / s[:, None] * moment_per_strain * sec.shear_strain_per_force)

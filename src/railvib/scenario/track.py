@@ -72,7 +72,7 @@ _MASS_PER_LENGTH = Annotated[float, Range(10.0, 2000.0, "kg/m")]
 _STIFFNESS_PER_LENGTH = Annotated[float, Range(1e6, 1e11, "N/m^2")]
 _STIFFNESS = Annotated[float, Range(1e6, 1e11, "N/m")]  # one pad or half-sleeper support: 1e7 to 2e9
 _LOSS = Annotated[float, Range(0.01, 5.0, "-")]
-_RAIL_SECTION = ("rail", "shear_stiffness", "rotary_inertia")
+_RAIL_SECTION = ("rail", "shear_stiffness", "rotary_inertia", "rail_section")
 
 
 class TrackConfig(ScenarioModel):
@@ -114,6 +114,9 @@ class TrackConfig(ScenarioModel):
         Shear stiffness κGA of the rail section [N]; 0 when not given (the Timoshenko rail needs it).
     rotary_inertia : float, optional
         Rotary inertia per length ρI of the rail [kg m]; 0 when not given.
+    rail_section : str, optional
+        The rail's cross-section for the strains (:data:`railvib.track.quantities.RAIL_SECTIONS`);
+        default ``"60E1"``.
     """
 
     preset: str | None = None
@@ -132,6 +135,16 @@ class TrackConfig(ScenarioModel):
     rail: Literal["euler", "timoshenko"] | None = None
     shear_stiffness: Annotated[float, Range(0.0, 100000000000.0, "N")] | None = None
     rotary_inertia: Annotated[float, Range(0.0, 10.0, "kg m")] | None = None
+    rail_section: str | None = None
+
+    @field_validator("rail_section")
+    @classmethod
+    def _known_section(cls, value: str | None) -> str | None:
+        from railvib.track.quantities import RAIL_SECTIONS
+
+        if value is not None and value not in RAIL_SECTIONS:
+            raise PydanticCustomError("rail_section", "must be one of {known}", {"known": ", ".join(RAIL_SECTIONS)})
+        return value
 
     @field_validator("preset")
     @classmethod

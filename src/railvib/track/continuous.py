@@ -71,6 +71,10 @@ class ContinuousTrack:
     rotary_inertia : float
         Rotary inertia per length ρI of the rail [kg m]; used by the Timoshenko rail, 0 when
         not given.
+    rail_section : str
+        Name of the rail's cross-section (:data:`railvib.track.quantities.RAIL_SECTIONS`):
+        its foot distance from the neutral axis, web thickness and first moment turn the
+        moment and shear force into the strains a gauge measures. ``"60E1"`` by default.
 
     References
     ----------
@@ -92,11 +96,14 @@ class ContinuousTrack:
     rail: str = "euler"
     shear_stiffness: float = 0.0
     rotary_inertia: float = 0.0
+    rail_section: str = "60E1"
 
     def __post_init__(self) -> None:
         check_choice("track.rail", self.rail, RAIL_MODELS)
+        if not isinstance(self.rail_section, str) or not self.rail_section:
+            raise RailvibInputError("track.rail_section", self.rail_section, "the name of a rail section")
         for f in fields(self):
-            if f.name == "rail":
+            if f.name in ("rail", "rail_section"):
                 continue
             value = getattr(self, f.name)
             field = f"track.{f.name}"
@@ -126,6 +133,7 @@ class ContinuousTrack:
         rail: str = "euler",
         shear_stiffness: float = 0.0,
         rotary_inertia: float = 0.0,
+        rail_section: str = "60E1",
     ) -> ContinuousTrack:
         """Build the continuous track from per-support values by smearing them over the spacing.
 
@@ -147,8 +155,8 @@ class ContinuousTrack:
             Ballast loss factor [-].
         sleeper_spacing : float
             Distance between sleepers [m].
-        rail, shear_stiffness, rotary_inertia
-            Rail beam model, κGA [N] and ρI [kg m], as in :class:`ContinuousTrack`.
+        rail, shear_stiffness, rotary_inertia, rail_section
+            Rail beam model, κGA [N], ρI [kg m] and the section's name, as in :class:`ContinuousTrack`.
 
         Returns
         -------
@@ -179,6 +187,7 @@ class ContinuousTrack:
             rail=rail,
             shear_stiffness=shear_stiffness,
             rotary_inertia=rotary_inertia,
+            rail_section=rail_section,
         )
 
     # ------------------------------------------------------------------ physics

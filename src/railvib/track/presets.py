@@ -85,6 +85,7 @@ def thompson2009() -> ContinuousTrack:
         sleeper_spacing=0.6,
         shear_stiffness=rail_section_constants(RAIL_SECTIONS["UIC60"])["shear_stiffness"],
         rotary_inertia=7850.0 * 30.55e-6,
+        rail_section="60E1",  # UIC60
     )
 
 
@@ -126,6 +127,7 @@ def mpe2017() -> ContinuousTrack:
         sleeper_spacing=0.55,
         shear_stiffness=0.5329 * 80.8e9 * 7.745e-3,
         rotary_inertia=7750.0 * 3.217e-5,
+        rail_section="60E1",  # a 60 kg/m rail; the source gives no profile, so the strains use 60E1's
     )
 
 

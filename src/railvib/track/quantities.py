@@ -100,7 +100,7 @@ def _uic60() -> RailSection:
     )
 
 
-#: Rail sections by name (the track presets' rails are 60E1-class).
+#: Rail sections by name (a track's ``rail_section`` names one; the presets' rails are 60E1).
 RAIL_SECTIONS = {"60E1": _uic60}
 
 
@@ -152,7 +152,7 @@ def transfer_grid(
     reference_frequency : float, optional
         Reference frequency [Hz] of the viscous model (default: the track's lower cut-on).
     section : RailSection, optional
-        For strains; 60E1 by default.
+        For strains; the section the track names (``track.rail_section``) by default.
     zero_frequency : {"limit", "exact"}
         At f = 0: the one-sided limit (``"limit"``) or the static value (``"exact"``).
 
@@ -187,11 +187,11 @@ def transfer_grid(
     elif kind in ("moment", "foot_strain"):
         out = 1j / (4.0 * lam)[None, :] * np.einsum("xfn,fn->xf", wave, k**3)
         if kind == "foot_strain":
-            out = out * ((section or get_rail_section()).foot_distance / ei)
+            out = out * ((section or get_rail_section(track.rail_section)).foot_distance / ei)
     else:  # shear force and the web's shear strain
         out = -np.sign(x)[:, None] / 4.0 * wave.sum(axis=-1)
         if kind == "shear_strain":
-            out = out * (section or get_rail_section()).shear_strain_per_force
+            out = out * (section or get_rail_section(track.rail_section)).shear_strain_per_force
     if order:
         out = out * ((2j * np.pi * f)[None, :] ** order)
     return out
