@@ -18,17 +18,12 @@ SPEEDS = {
 }
 
 
-def _six_coaches(speed, **kwargs):
+def _six_coaches(speed, sampling=SamplingOptions(output_step=1e-3), **kwargs):
     coach = get_vehicle_preset("manchester")
     # a 60 mm flat on axle 6, whose impacts reach the sensors: they must not count as axles
     train = Train((coach,) * 6, {5: (FreshFlat(0.06, position=0.3),)})
     return simulate_passage(
-        get_track_preset("mpe2017"),
-        train,
-        SPEEDS[speed],
-        [10.0, 12.0, 14.0],
-        sampling=SamplingOptions(output_step=1e-3),
-        **kwargs,
+        get_track_preset("mpe2017"), train, SPEEDS[speed], [10.0, 12.0, 14.0], sampling=sampling, **kwargs
     )
 
 
@@ -146,7 +141,7 @@ def test_every_axle_on_the_default_profile_from_displacement(default_passage):
     w = axle_windows(rec)
     assert w.method == "peaks" and w.n_axles == 24
     # the displacement's second time derivative is the curvature (ü = v² u''), noisier than a
-    # strain: measured 1.5 % and 0.10 m at worst (the flat's impacts move its axle's peaks)
+    # strain: measured 0.22 % and 0.084 m at worst (the flat's impacts move its axle's peaks)
     np.testing.assert_allclose(w.axle_speed, _speed_at(p), rtol=0.02)
     np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.15)
     np.testing.assert_allclose(w.passage_time[:, 0], _truth(p, "S1"), atol=0.4 / p["speed"].values.min())
@@ -164,7 +159,25 @@ def test_every_axle_on_the_default_profile_with_the_axle_counter(default_passage
     assert w.method == "axle_counter" and w.n_axles == 24
     np.testing.assert_allclose(w.axle_time, _truth(p, "S3"), atol=5e-4)
     # the speed from the two channels' peaks (the lag cancels), the times from the counter:
-    # measured 1.4 % and 0.11 m at worst (accelerating: the speed changes along a window)
+    # measured 0.61 % and 0.09 m at worst (displacement at 160 km/h), passing times within 3 cm
     np.testing.assert_allclose(w.axle_speed, _speed_at(p), rtol=0.02)
     np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.15)
     np.testing.assert_allclose(w.passage_time[:, 0], _truth(p, "S1"), atol=0.15 / p["speed"].values.min())
+
+
+def test_every_axle_at_5_khz_at_160_kmh():
+    # a 5 kHz record (the wayside example's rate): more samples per bowl, the same axles
+    p = _six_coaches(
+        "160 km/h", quantities=("displacement", "foot_bending_strain"), sampling=SamplingOptions(output_step=2e-4)
+    )
+    v = 160 / 3.6
+    for sensors in (
+        [Sensor("C1", "strain_bridge", 10.0), Sensor("C2", "strain_bridge", 14.0)],
+        [Sensor("C1", "displacement", 10.0), Sensor("C2", "displacement", 14.0)],
+        [Sensor("C1", "strain_bridge", 10.0), Sensor("C2", "strain_bridge", 12.0), AxleCounter("AC", 14.0)],
+    ):
+        w = axle_windows(measure(p, sensors))
+        assert w.n_axles == 24, sensors
+        # measured: speeds within 0.16 %, spacings within 6 cm
+        np.testing.assert_allclose(w.axle_speed, v, rtol=0.005)
+        np.testing.assert_allclose(w.axle_spacing, np.diff(p["axle_offset"].values), atol=0.1)
