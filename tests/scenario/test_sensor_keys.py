@@ -115,6 +115,21 @@ CASES = [
         "sensors.positons = [5.0]: must be one of the known keys: positions, names, quantities",
     ),
     ("range-negative", data(_with(0, range=-1.0)), "sensors.0.range = -1.0: must be a number in (0, 1e+12]"),
+    (
+        "bridge-spacing-not-web",
+        data(_with(0, bridge_spacing=0.1)),
+        "sensors.0: bridge_spacing is a key of kind = 'strain_bridge' with quantity = 'rail_web_shear_strain' only",
+    ),
+    (
+        "bridge-spacings-at-one-position",
+        data(
+            [
+                {"kind": "strain_bridge", "position": 5.0, "quantity": "rail_web_shear_strain", "bridge_spacing": 0.1},
+                {"kind": "strain_bridge", "position": 5.0, "quantity": "rail_web_shear_strain", "bridge_spacing": 0.2},
+            ]
+        ),
+        "sensors.1.bridge_spacing = 0.2: must be 0.1 like sensors.0 at the same position",
+    ),
 ]
 
 
@@ -123,6 +138,6 @@ def test_sensor_errors_one_line_naming_the_key(tmp_path, capsys, name, d, expect
     assert _err(tmp_path, capsys, d).startswith(expected)
 
 
-@pytest.mark.parametrize("name, d, expected", [CASES[0], CASES[9]], ids=["typo", "rate"])
+@pytest.mark.parametrize("name, d, expected", [CASES[0], CASES[9], CASES[-1]], ids=["typo", "rate", "bridge-spacings"])
 def test_run_rejects_what_validate_rejects(tmp_path, capsys, name, d, expected):
     assert _err(tmp_path, capsys, d, command="run").startswith(expected)
