@@ -129,3 +129,29 @@ def test_the_toml_examples_in_docs_scenario_md_are_valid():
     assert len(full) >= 2
     for b in full:
         parse_scenario(tomllib.loads(b))
+
+
+def test_a_run_plans_its_record_once_and_records_that_plan(monkeypatch):
+    # the record plan (start position, record length) is made when the scenario is prepared
+    # (what `railvib validate` checks) and the run takes it: no second computation that could
+    # disagree with the checked one
+    import railvib.passage.simulate as simulate_module
+    import railvib.scenario.build as build_module
+
+    calls = []
+    real = simulate_module.plan_passage
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(build_module, "plan_passage", counting)
+    monkeypatch.setattr(simulate_module, "plan_passage", counting)
+    sc = parse_scenario(tomllib.loads(SMALL))
+    prepared = sc.prepare()
+    assert len(calls) == 1
+    ds = run_scenario(sc, prepared=prepared)
+    assert len(calls) == 1
+    plan = prepared.plan
+    assert ds.attrs["start_position"] == plan.start_position and ds.attrs["lead_in"] == plan.lead_in
+    assert float(ds["time"][-1]) == pytest.approx(plan.duration, rel=1e-12)

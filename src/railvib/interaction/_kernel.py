@@ -10,7 +10,10 @@ Every loop takes the typed records of :mod:`railvib.interaction.system`: the sys
 :class:`~railvib.interaction.system.SystemRecord` for the linear one) and the gap input's
 (:class:`~railvib.interaction.system.GapInput`: ε table, rail roughness, speed law). The loops
 unpack the gap input once into local arrays and hand those to the stage helpers: passing the
-record itself into the helpers of the hot loop measured 2.7x slower per step (numba 0.68).
+record itself into the helpers of the hot loop measured 2.7x slower per step (numba 0.68). The
+two RK4 loops bind those arrays in small closures (``gaps``, ``rate``, ``gap_rate``, inlined by
+numba at no cost); the DOPRI5 loop passes them explicitly, as the same closure there measured
+2.2x slower per step.
 """
 
 import math
@@ -290,6 +293,51 @@ def integrate(q, y0, n_out, n_sub, h, gi, out, stats):
     """
     eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough, pt, pv, ps, pa, x_start = gi
     n_eps = eps_vals.size
+
+    # the gap input's helpers with its arrays bound (numba inlines these closures)
+    def gaps(t, k):
+        return _step_gaps(
+            t,
+            h,
+            k,
+            pt,
+            pv,
+            ps,
+            pa,
+            x_start,
+            eps_vals,
+            eps_slopes,
+            eps_ds,
+            n_eps,
+            rough_vals,
+            rough_slopes,
+            rough_x0,
+            rough_dx,
+            use_rough,
+        )
+
+    def rate(t, d, vw, vr, s):
+        return _rate(
+            t,
+            d,
+            vw,
+            vr,
+            s,
+            x_start,
+            pt,
+            pv,
+            pa,
+            eps_vals,
+            eps_slopes,
+            eps_ds,
+            rough_vals,
+            rough_slopes,
+            rough_x0,
+            rough_dx,
+            use_rough,
+            q.hertz_constant,
+        )
+
     kh = q.hertz_constant
     uw, vw, ur, vr, us, vs = y0[0], y0[1], y0[2], y0[3], y0[4], y0[5]
     k = 0
@@ -338,25 +386,7 @@ def integrate(q, y0, n_out, n_sub, h, gi, out, stats):
     for io in range(1, n_out):
         for _ in range(n_sub):
             t = step * h
-            s_next, e_next, r_next, g_half, g_next, k = _step_gaps(
-                t,
-                h,
-                k,
-                pt,
-                pv,
-                ps,
-                pa,
-                x_start,
-                eps_vals,
-                eps_slopes,
-                eps_ds,
-                n_eps,
-                rough_vals,
-                rough_slopes,
-                rough_x0,
-                rough_dx,
-                use_rough,
-            )
+            s_next, e_next, r_next, g_half, g_next, k = gaps(t, k)
             # classical RK4
             a1w, a1r, a1s = _acc_given_force(uw, vw, ur, vr, us, vs, f, q)
             a2w, a2r, a2s, _ = _rhs(
@@ -388,69 +418,12 @@ def integrate(q, y0, n_out, n_sub, h, gi, out, stats):
                 return io
             if f_1 >= f_2 and f_1 > f and f_1 > 0.0:
                 # sample maximum at the previous step end: refine with the cubic Hermite of F
-                fd = _rate(
-                    t_1,
-                    d_1,
-                    vw_1,
-                    vr_1,
-                    s_1,
-                    x_start,
-                    pt,
-                    pv,
-                    pa,
-                    eps_vals,
-                    eps_slopes,
-                    eps_ds,
-                    rough_vals,
-                    rough_slopes,
-                    rough_x0,
-                    rough_dx,
-                    use_rough,
-                    kh,
-                )
+                fd = rate(t_1, d_1, vw_1, vr_1, s_1)
                 if fd > 0.0:
-                    fd2 = _rate(
-                        step * h,
-                        d,
-                        vw,
-                        vr,
-                        s_next,
-                        x_start,
-                        pt,
-                        pv,
-                        pa,
-                        eps_vals,
-                        eps_slopes,
-                        eps_ds,
-                        rough_vals,
-                        rough_slopes,
-                        rough_x0,
-                        rough_dx,
-                        use_rough,
-                        kh,
-                    )
+                    fd2 = rate(step * h, d, vw, vr, s_next)
                     fm = _hermite_peak(f_1, fd, h, f, fd2)
                 elif t_1 > t_2:
-                    fd0 = _rate(
-                        t_2,
-                        d_2,
-                        vw_2,
-                        vr_2,
-                        s_2,
-                        x_start,
-                        pt,
-                        pv,
-                        pa,
-                        eps_vals,
-                        eps_slopes,
-                        eps_ds,
-                        rough_vals,
-                        rough_slopes,
-                        rough_x0,
-                        rough_dx,
-                        use_rough,
-                        kh,
-                    )
+                    fd0 = rate(t_2, d_2, vw_2, vr_2, s_2)
                     fm = _hermite_peak(f_2, fd0, h, f_1, fd)
                 else:
                     # first step, F already falling at t = 0: no earlier interval, the maximum
@@ -1516,6 +1489,48 @@ def integrate_linear(rec, z0, n_out, n_sub, h, gi, rows, through, out, stats):
     :class:`~railvib.interaction.system.GapInput`.
     """
     eps_vals, eps_slopes, eps_ds, rough_vals, rough_slopes, rough_x0, rough_dx, use_rough, pt, pv, ps, pa, x_start = gi
+    n_eps = eps_vals.size
+
+    # the gap input's helpers with its arrays bound (numba inlines these closures)
+    def gaps(t, k):
+        return _step_gaps(
+            t,
+            h,
+            k,
+            pt,
+            pv,
+            ps,
+            pa,
+            x_start,
+            eps_vals,
+            eps_slopes,
+            eps_ds,
+            n_eps,
+            rough_vals,
+            rough_slopes,
+            rough_x0,
+            rough_dx,
+            use_rough,
+        )
+
+    def gap_rate(t, s):
+        return _gap_rate(
+            t,
+            s,
+            x_start,
+            pt,
+            pv,
+            pa,
+            eps_vals,
+            eps_slopes,
+            eps_ds,
+            rough_vals,
+            rough_slopes,
+            rough_x0,
+            rough_dx,
+            use_rough,
+        )
+
     n = z0.size
     n_eps = eps_vals.size
     kh = rec.hertz_constant
@@ -1569,25 +1584,7 @@ def integrate_linear(rec, z0, n_out, n_sub, h, gi, rows, through, out, stats):
     for io in range(1, n_out):
         for _ in range(n_sub):
             t = step * h
-            s_next, e_next, r_next, g_half, g_next, k = _step_gaps(
-                t,
-                h,
-                k,
-                pt,
-                pv,
-                ps,
-                pa,
-                x_start,
-                eps_vals,
-                eps_slopes,
-                eps_ds,
-                n_eps,
-                rough_vals,
-                rough_slopes,
-                rough_x0,
-                rough_dx,
-                use_rough,
-            )
+            s_next, e_next, r_next, g_half, g_next, k = gaps(t, k)
             # E² z by blocks, and the two contact scalars c·E z, c·E² z
             for b in range(nb):
                 a0 = bs[b]
@@ -1619,38 +1616,8 @@ def integrate_linear(rec, z0, n_out, n_sub, h, gi, rows, through, out, stats):
             # loss of contact: the zeros of δ inside the step, on the cubic Hermite of δ(t)
             # (values and rates at both ends), when δ comes near zero
             if d_prev < 0.5 * d0 or d < 0.5 * d0:
-                gda = _gap_rate(
-                    t,
-                    s_1,
-                    x_start,
-                    pt,
-                    pv,
-                    pa,
-                    eps_vals,
-                    eps_slopes,
-                    eps_ds,
-                    rough_vals,
-                    rough_slopes,
-                    rough_x0,
-                    rough_dx,
-                    use_rough,
-                )
-                gdb = _gap_rate(
-                    t + h,
-                    s_next,
-                    x_start,
-                    pt,
-                    pv,
-                    pa,
-                    eps_vals,
-                    eps_slopes,
-                    eps_ds,
-                    rough_vals,
-                    rough_slopes,
-                    rough_x0,
-                    rough_dx,
-                    use_rough,
-                )
+                gda = gap_rate(t, s_1)
+                gdb = gap_rate(t + h, s_next)
                 dda = (_dot(rec.cm, z_1) + rec.cn * (f_1 - p_eff) - gda) * h
                 ddb = (_dot(rec.cm, z) + rec.cn * (f - p_eff) - gdb) * h
                 on = d_prev > 0.0
@@ -1682,58 +1649,13 @@ def integrate_linear(rec, z0, n_out, n_sub, h, gi, rows, through, out, stats):
                 return io
             if f_1 >= f_2 and f_1 > f and f_1 > 0.0:
                 # sample maximum at the previous step end: refine with the cubic Hermite of F
-                gd1 = _gap_rate(
-                    t_1,
-                    s_1,
-                    x_start,
-                    pt,
-                    pv,
-                    pa,
-                    eps_vals,
-                    eps_slopes,
-                    eps_ds,
-                    rough_vals,
-                    rough_slopes,
-                    rough_x0,
-                    rough_dx,
-                    use_rough,
-                )
+                gd1 = gap_rate(t_1, s_1)
                 fd = _linear_rate(rec, z_1, f_1, gd1)
                 if fd > 0.0:
-                    gd = _gap_rate(
-                        step * h,
-                        s_next,
-                        x_start,
-                        pt,
-                        pv,
-                        pa,
-                        eps_vals,
-                        eps_slopes,
-                        eps_ds,
-                        rough_vals,
-                        rough_slopes,
-                        rough_x0,
-                        rough_dx,
-                        use_rough,
-                    )
+                    gd = gap_rate(step * h, s_next)
                     fm = _hermite_peak(f_1, fd, h, f, _linear_rate(rec, z, f, gd))
                 elif t_1 > t_2:
-                    gd2 = _gap_rate(
-                        t_2,
-                        s_2,
-                        x_start,
-                        pt,
-                        pv,
-                        pa,
-                        eps_vals,
-                        eps_slopes,
-                        eps_ds,
-                        rough_vals,
-                        rough_slopes,
-                        rough_x0,
-                        rough_dx,
-                        use_rough,
-                    )
+                    gd2 = gap_rate(t_2, s_2)
                     fm = _hermite_peak(f_2, _linear_rate(rec, z_2, f_2, gd2), h, f_1, fd)
                 else:
                     fm = f_1
