@@ -94,7 +94,7 @@ def main() -> None:
             t_direct *= SENSORS.size / n_direct
             errors = {
                 q: float(np.abs(fast[q][:n_direct] - direct[q]).max() / np.abs(direct[q]).max())
-                for q in ("displacement", "velocity", "acceleration")
+                for q in ("rail_displacement", "rail_velocity", "rail_acceleration")
             }
             err_text = ", ".join(f"{q} {e:.1e}" for q, e in errors.items())
             scaled = "" if n_direct == SENSORS.size else f" (timed on {n_direct} sensors x {SENSORS.size // n_direct})"

@@ -111,7 +111,7 @@ def test_netcdf_holds_both_receptances_as_re_im_pairs(tmp_path, capsys):
     for name in ("continuous_receptance", "twodof_receptance"):
         for part in ("re", "im"):
             var = ds[f"{name}_{part}"]
-            assert var.attrs["units"] == "m/N" and var.attrs["long_name"]
+            assert var.attrs["units"] == "m N-1" and var.attrs["long_name"]
             assert var.attrs["complex_pair"] == name
     a = ds["continuous_receptance_re"].values + 1j * ds["continuous_receptance_im"].values
     np.testing.assert_allclose(a, get_track_preset("mpe2017").receptance(f), rtol=1e-12)

@@ -27,7 +27,7 @@ def test_response_command_writes_figure_and_dataset(tmp_path, capsys):
     assert code in (0, None), err
     assert png.stat().st_size > 10_000 and "railvib response" in out
     ds = read_dataset(nc)
-    u = ds["displacement"].isel(sensor=0)
+    u = ds["rail_displacement"].isel(sensor=0)
     steady = ds["steady_displacement"].values
     round_wheel = u.sel(case="no_irregularity").values
     flat = u.sel(case="flat").values

@@ -166,7 +166,7 @@ def test_many_wheels_equal_single_runs():
             V,
             0.05,
             irr,
-            time_step=many.time_step.values[i],
+            time_step=many.interaction_time_step.values[i],
             start_position=[0.0, 5.0][i],
             output_step=1e-4,
         )

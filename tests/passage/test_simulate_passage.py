@@ -87,7 +87,7 @@ def test_a_train_of_one_wheel_reproduces_the_single_wheel_run_exactly(track2dof,
         TRACK, direct["time"].values, direct["contact_force"].values, direct["contact_position"].values, sensors
     )
     for q in ("displacement", "velocity", "acceleration"):
-        np.testing.assert_array_equal(ds[f"rail_{q}"].values, resp[q].values)
+        np.testing.assert_array_equal(ds[f"rail_{q}"].values, resp[f"rail_{q}"].values)
 
 
 # --------------------------------------------------------------------------------- superposition
@@ -129,7 +129,7 @@ def test_sensor_signal_of_two_wheels_is_the_sum_of_each_wheel_alone(track2dof, w
     # ... and its own rail response; the train's signal is their sum, to the response kernel's
     # accuracy (its truncation tolerance is 1e-4: a single-load call may truncate differently)
     for q in ("displacement", "velocity", "acceleration"):
-        total = alone[0][q].values + alone[1][q].values
+        total = alone[0][f"rail_{q}"].values + alone[1][f"rail_{q}"].values
         scale = np.abs(total).max()
         np.testing.assert_allclose(ds[f"rail_{q}"].values, total, rtol=0, atol=1e-4 * scale)
     # with the same load paths, the response is linear in the forces: exact to rounding
@@ -140,7 +140,7 @@ def test_sensor_signal_of_two_wheels_is_the_sum_of_each_wheel_alone(track2dof, w
         only[j] = force[j]
         parts.append(rail_response(TRACK, time, only, pos, sensors))
     for q in ("displacement", "velocity", "acceleration"):
-        total = parts[0][q].values + parts[1][q].values
+        total = parts[0][f"rail_{q}"].values + parts[1][f"rail_{q}"].values
         np.testing.assert_allclose(ds[f"rail_{q}"].values, total, rtol=0, atol=1e-9 * np.abs(total).max())
 
 

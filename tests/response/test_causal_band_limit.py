@@ -73,8 +73,8 @@ def test_pulse_under_sensor_no_response_before_it_starts(track, causal):
         before = t < t0
         results[band] = {
             q: float(
-                np.abs((with_pulse[q] - without[q]).values[0, before]).max()
-                / np.abs((with_pulse[q] - without[q]).values).max()
+                np.abs((with_pulse[f"rail_{q}"] - without[f"rail_{q}"]).values[0, before]).max()
+                / np.abs((with_pulse[f"rail_{q}"] - without[f"rail_{q}"]).values).max()
             )
             for q in QS
         }
@@ -104,7 +104,7 @@ def test_causal_in_band_response_is_receptance_times_butterworth(track, causal):
         assert abs(window) >= 0.998
         w = 2 * np.pi * f0
         for q, factor in zip(QS, (1.0, 1j * w, -(w**2))):
-            coef, *_ = np.linalg.lstsq(basis, ds[q].values[:, late].T, rcond=None)
+            coef, *_ = np.linalg.lstsq(basis, ds[f"rail_{q}"].values[:, late].T, rcond=None)
             measured = coef[0] - 1j * coef[1]
             expected = -alpha * factor * P * window
             # Acceleration: 1 % (viscous), 1.5 % (causal): the kernel is accurate to 1e-4 of

@@ -156,7 +156,7 @@ def test_constant_moving_load_reproduces_steady_bowl(track, damping, band_limit,
     v = speed_kmh / 3.6
     duration = max(1.0, 12.0 / v)
     t, ds, w = _moving(track, v, damping, duration, band_limit=band_limit)
-    u = ds.displacement.values
+    u = ds.rail_displacement.values
     assert np.abs(u - w).max() <= 1e-3 * np.abs(w).max()
     assert u.min() < 0  # a passing wheel deflects the rail downward (upward positive)
 
@@ -168,7 +168,7 @@ def test_start_up_transient_dies_out(track, damping):
     # The load appears 1 m before sensor 0 and passes sensor 1 (at 14 m) 0.8 s later.
     v = 65 / 3.6
     t, ds, w = _moving(track, v, damping, 1.5, extrapolate="zero", sensors=(0.0, 14.0), start=-1.0)
-    u = ds.displacement.values
+    u = ds.rail_displacement.values
     assert np.abs(u[0, :3] - w[0, :3]).max() > 0.1 * np.abs(w).max()
     late = t > 0.4
     assert np.abs(u[1, late] - w[1, late]).max() <= 1e-2 * np.abs(w).max()
@@ -183,7 +183,7 @@ def test_causal_low_speed_is_static_deflection(track, damping, speed_kmh):
     x_load = -6.0 + v * t
     ds = rail_response(track, t, np.full(t.size, P), x_load, [0.0], damping=damping, quantities="displacement")
     static = winkler_bowl(track, P, 0.0 - x_load)
-    assert np.abs(ds.displacement.values[0] - static).max() <= 1e-2 * P / track.static_stiffness
+    assert np.abs(ds.rail_displacement.values[0] - static).max() <= 1e-2 * P / track.static_stiffness
 
 
 @pytest.mark.parametrize("damping", ["hysteretic", "viscous"])
@@ -203,7 +203,7 @@ def test_stationary_harmonic_load_gives_receptance(track, damping, f0):
     basis = np.stack([np.cos(2 * np.pi * f0 * t[late]), np.sin(2 * np.pi * f0 * t[late])], axis=1)
     alpha = receptance_grid(track, [f0], x, damping)[:, 0]
     w = 2 * np.pi * f0
-    for q, factor in (("displacement", 1.0), ("velocity", 1j * w), ("acceleration", -(w**2))):
+    for q, factor in (("rail_displacement", 1.0), ("rail_velocity", 1j * w), ("rail_acceleration", -(w**2))):
         coef, *_ = np.linalg.lstsq(basis, ds[q].values[:, late].T, rcond=None)
         measured = coef[0] - 1j * coef[1]  # u = Re(U e^{iωt}) with U = c − i s
         expected = -alpha * factor * P
@@ -222,20 +222,20 @@ def test_superposition_and_reciprocity(track):
     both = rail_response(track, t, np.stack([f1, f2]), np.stack([x1, x2]), sensors, extrapolate="zero")
     one = rail_response(track, t, f1, x1, sensors, extrapolate="zero")
     two = rail_response(track, t, f2, x2, sensors, extrapolate="zero")
-    for q in ("displacement", "velocity", "acceleration"):
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
         np.testing.assert_allclose(both[q], one[q] + two[q], rtol=0, atol=1e-9 * float(np.abs(both[q]).max()))
     # Steady extrapolation: each load's pre-history is as long as the longest need, which changes
     # the far tail of the hysteretic kernel only below the kernel tolerance.
     both = rail_response(track, t, np.stack([f1, f2]), np.stack([x1, x2]), sensors)
     one = rail_response(track, t, f1, x1, sensors)
     two = rail_response(track, t, f2, x2, sensors)
-    for q in ("displacement", "velocity", "acceleration"):
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
         np.testing.assert_allclose(both[q], one[q] + two[q], rtol=0, atol=TOL * float(np.abs(both[q]).max()))
     # Reciprocity: a force history at A seen at B equals the same at B seen at A.
     pulse = P * np.exp(-(((t - 0.2) / 0.004) ** 2))
     a_to_b = rail_response(track, t, pulse, np.full(t.size, 0.3), [2.1], extrapolate="zero")
     b_to_a = rail_response(track, t, pulse, np.full(t.size, 2.1), [0.3], extrapolate="zero")
-    for q in ("displacement", "acceleration"):
+    for q in ("rail_displacement", "rail_acceleration"):
         np.testing.assert_allclose(a_to_b[q], b_to_a[q], rtol=0, atol=1e-9 * float(np.abs(a_to_b[q]).max()))
 
 
@@ -247,7 +247,7 @@ def test_velocity_and_acceleration_are_time_derivatives(track):
     # resolves it; a causal band limit keeps the spectrum to fs/2, beyond a 3-point derivative
     ds = rail_response(track, t, force, -8.0 + 18.0 * t, [0.0, 1.0], damping="hysteretic")
     dt = 1 / fs
-    for low, high in (("displacement", "velocity"), ("velocity", "acceleration")):
+    for low, high in (("rail_displacement", "rail_velocity"), ("rail_velocity", "rail_acceleration")):
         deriv = np.gradient(ds[low].values, dt, axis=1)[:, 2:-2]
         ref = ds[high].values[:, 2:-2]
         assert np.abs(deriv - ref).max() <= 2e-3 * np.abs(ref).max()
@@ -271,7 +271,7 @@ def test_fast_scheme_equals_direct_sum(track, damping, band_limit, fs):
     assert (_decimation(kernel, pos) > 1) == (fs > FS and band_limit == "zero_phase")
     fast = rail_response(track, t, force, pos, sensors, kernel=kernel)
     direct = rail_response(track, t, force, pos, sensors, kernel=kernel, method="direct")
-    for q in ("displacement", "velocity", "acceleration"):
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
         scale = float(np.abs(direct[q]).max())
         assert float(np.abs(fast[q] - direct[q]).max()) <= 10 * TOL * scale
 
@@ -279,15 +279,17 @@ def test_fast_scheme_equals_direct_sum(track, damping, band_limit, fs):
 def test_dataset_layout_and_resampling(track):
     t = np.arange(4000) / 8000.0
     ds = rail_response(track, t, np.full(t.size, P), 10.0 * t - 1.0, [0.0, 0.5], sample_rate=FS)
-    assert ds.displacement.dims == ("sensor", "time")
+    assert ds.rail_displacement.dims == ("sensor", "time")
     assert ds.time.size == 1000 and np.allclose(np.diff(ds.time), 1 / FS)
     np.testing.assert_array_equal(ds.sensor_position.values, [0.0, 0.5])
     for name in list(ds.data_vars) + list(ds.coords):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs
-    assert ds.displacement.attrs["units"] == "m" and ds.acceleration.attrs["units"] == "m s-2"
+    assert ds.rail_displacement.attrs["units"] == "m" and ds.rail_acceleration.attrs["units"] == "m s-2"
     assert "railvib_version" in ds.attrs
     ref = rail_response(track, np.arange(1000) / FS, np.full(1000, P), 10.0 * np.arange(1000) / FS - 1.0, [0.0, 0.5])
-    assert float(np.abs(ds.displacement - ref.displacement).max()) <= 1e-3 * float(np.abs(ref.displacement).max())
+    assert float(np.abs(ds.rail_displacement - ref.rail_displacement).max()) <= 1e-3 * float(
+        np.abs(ref.rail_displacement).max()
+    )
 
 
 def test_default_preset_runs(track):
@@ -298,8 +300,8 @@ def test_default_preset_runs(track):
     # the default (causal) model with its causal band limit W, applied at the Doppler frequency
     window = track_kernel(tr, FS).band_window
     w = steady_moving_load(tr, 20.0, P, 0.0 - (-4.0 + 20.0 * t), band_window=window)
-    assert list(ds.data_vars) == ["displacement"]
-    assert np.abs(ds.displacement.values[0] - w).max() <= 1e-3 * np.abs(w).max()
+    assert list(ds.data_vars) == ["rail_displacement"]
+    assert np.abs(ds.rail_displacement.values[0] - w).max() <= 1e-3 * np.abs(w).max()
 
 
 # --------------------------------------------------------------------------- bad input

@@ -121,25 +121,13 @@ def _print_result(source: str, twodof) -> None:
 def _dataset(f, track, twodof, source: str):
     import dataclasses
 
-    import xarray as xr
-
     import railvib
+    from railvib.results import receptance_dataset
 
     report = dataclasses.asdict(twodof.fit_report)
-    return xr.Dataset(
-        {
-            "continuous_receptance": (
-                "frequency",
-                track.receptance(f),
-                {"units": "m/N", "long_name": "point receptance of the continuous track"},
-            ),
-            "twodof_receptance": (
-                "frequency",
-                twodof.receptance(f),
-                {"units": "m/N", "long_name": "point receptance of the fitted 2-DOF track"},
-            ),
-        },
-        coords={"frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"})},
+    return receptance_dataset(
+        {"continuous_receptance": track.receptance(f), "twodof_receptance": twodof.receptance(f)},
+        {"frequency": f},
         attrs={
             "railvib_version": railvib.__version__,
             "track_source": source,

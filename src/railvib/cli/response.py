@@ -136,15 +136,15 @@ def response(
     window = kernel.band_window if kernel.band_limit == "causal" else None
     steady = steady_moving_load(continuous, v, wheel.static_load, sensor - x_load, kernel.damping, band_window=window)
 
-    u0 = r_round.displacement.isel(sensor=0).values
-    u1 = r_flat.displacement.isel(sensor=0).values
+    u0 = r_round.rail_displacement.isel(sensor=0).values
+    u1 = r_flat.rail_displacement.isel(sensor=0).values
     typer.echo(
         f"railvib response: {speed_kmh:g} km/h, wheel P = {wheel.static_load / 1e3:.2f} kN, sensor at x = {sensor:g} m, "
         f"{kernel.damping} kernel (rank {kernel.rank}, {kernel.max_frequency:g} Hz band, {1e3 * kernel.x_extent:.0f} mm x {1e3 * (kernel.n_acausal + kernel.n_causal) / fs:.0f} ms)"
     )
     typer.echo(
         f"  round wheel: min deflection {1e3 * u0.min():.4f} mm (steady moving load {1e3 * steady.min():.4f} mm; "
-        f"{other.damping} kernel {1e3 * c_round.displacement.min().item():.4f} mm)"
+        f"{other.damping} kernel {1e3 * c_round.rail_displacement.min().item():.4f} mm)"
     )
     typer.echo(
         f"  flat {1e3 * flat_length:g} mm: deflection {1e3 * u1.min():.4f} .. {1e3 * u1.max():.4f} mm, "

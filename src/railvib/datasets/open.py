@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from railvib.results import variable_attrs
+
 __all__ = ["open_sweep", "SweepData", "export_tables"]
 
 
@@ -52,7 +54,7 @@ class SweepData:
         time = xr.DataArray(
             np.arange(int(row.n_samples)) * float(row.output_step),
             dims="sample",
-            attrs={"units": "s", "long_name": "time"},
+            attrs=variable_attrs("time"),
         )
         out = sel.assign_coords(time=time).swap_dims(sample="time").drop_vars("sample", errors="ignore")
         out = out.assign_coords(wheel=np.arange(1, int(row.n_wheels) + 1))

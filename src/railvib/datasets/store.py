@@ -49,6 +49,7 @@ from typing import Any, Literal
 import numpy as np
 
 from railvib._validation import RailvibInputError
+from railvib.results import variable_attrs
 
 __all__ = ["SweepStore", "ChunkLayout", "CasePayload", "case_arrays", "case_payload", "FLAT_KINDS"]
 
@@ -267,27 +268,15 @@ class SweepStore:
         sweep = self.sweep
         n = len(sweep.cases)
         g = self.group
-        self._array("committed", ("case",), np.uint8, fill=0)
+        self._array("committed", ("case",), np.uint8, fill=0, attrs=variable_attrs("committed"))
         per_case = {
-            "n_samples": (
-                [c.n_samples for c in sweep.cases],
-                {"long_name": "valid samples of the record", "units": "1"},
-            ),
-            "output_step": (
-                [c.scenario.sampling.output_step for c in sweep.cases],
-                {"long_name": "sampling interval of the record", "units": "s"},
-            ),
-            "n_wheels": (
-                [c.n_wheels for c in sweep.cases],
-                {"long_name": "wheels (axles) on the modelled rail", "units": "1"},
-            ),
-            "n_sensors": ([c.n_sensors for c in sweep.cases], {"long_name": "sensors", "units": "1"}),
-            "speed_kmh": (
-                [_speed_kmh(c.scenario) for c in sweep.cases],
-                {"long_name": "train speed (NaN: a speed profile)", "units": "km/h"},
-            ),
+            "n_samples": [c.n_samples for c in sweep.cases],
+            "output_step": [c.scenario.sampling.output_step for c in sweep.cases],
+            "n_wheels": [c.n_wheels for c in sweep.cases],
+            "n_sensors": [c.n_sensors for c in sweep.cases],
+            "speed_kmh": [_speed_kmh(c.scenario) for c in sweep.cases],
         }
-        for name, (values, attrs) in per_case.items():
+        for name, values in per_case.items():
             arr = g.create_array(
                 name,
                 shape=(n,),
@@ -296,7 +285,7 @@ class SweepStore:
                 dimension_names=("case",),
                 compressors=self._codec,
                 fill_value=0,
-                attributes=attrs,
+                attributes=variable_attrs(name),
             )
             arr[:] = np.asarray(values)
         text = g.create_array(
@@ -305,7 +294,7 @@ class SweepStore:
             chunks=(min(n, 256),),
             dtype=str,
             dimension_names=("case",),
-            attributes={"long_name": "the complete scenario of the case (TOML)"},
+            attributes=variable_attrs("scenario_toml"),
         )
         text[:] = np.array([c.scenario_toml() for c in sweep.cases], dtype=object)
         params = g.create_group("parameters", attributes={"keys": sweep.keys})

@@ -10,19 +10,13 @@ from pathlib import Path
 import numpy as np
 
 from railvib._validation import RailvibInputError
+from railvib.results import MEASURED_QUANTITIES
 
 __all__ = ["detect", "Detection", "read_record", "default_threshold", "IMPACT_QUANTITIES"]
 
 #: Quantities whose impact band carries the flat's impacts (sizing tables exist for these).
 IMPACT_QUANTITIES = ("rail_acceleration", "rail_velocity", "rail_displacement")
-_ALL_QUANTITIES = (
-    "rail_displacement",
-    "rail_velocity",
-    "rail_acceleration",
-    "rail_foot_bending_strain",
-    "rail_web_shear_strain",
-    "sleeper_acceleration",
-)
+_ALL_QUANTITIES = MEASURED_QUANTITIES
 
 
 def read_record(path):

@@ -41,6 +41,7 @@ from railvib.irregularity.geometry import CONTACT_GEOMETRIES, IrregularityTable,
 from railvib.irregularity.rail import RailRoughness
 from railvib.irregularity.wheel import WheelIrregularity
 from railvib.profiles import ModelProfile, get_profile
+from railvib.results import contact_dataset, contacts_dataset, variable_attrs
 from railvib.track.continuous import ContinuousTrack
 from railvib.track.rational import RationalTrack
 from railvib.track.twodof import TwoDofTrack
@@ -669,8 +670,6 @@ def _check_status(stats, h):
 
 
 def _dataset(out, stats, h, n_sub, profile, x0, wheel, track2dof, geometry, meta, rail_roughness, table):
-    import xarray as xr
-
     import railvib
     from railvib.interaction import _kernel as K
 
@@ -678,33 +677,22 @@ def _dataset(out, stats, h, n_sub, profile, x0, wheel, track2dof, geometry, meta
     t = np.arange(n_out) * (h * n_sub)
     circ = wheel.circumference
 
-    def var(col, name, units, long_name):
-        return xr.Variable("time", out[:, col], {"units": units, "long_name": long_name})
-
-    ds = xr.Dataset(
-        {
-            "contact_force": var(K.F, "contact_force", "N", "wheel-rail contact force (compression positive)"),
-            "wheel_displacement": var(K.UW, "", "m", "wheel displacement from static equilibrium (up positive)"),
-            "wheel_velocity": var(K.VW, "", "m/s", "wheel velocity (up positive)"),
-            "rail_displacement": var(K.UR, "", "m", "rail displacement from static equilibrium (up positive)"),
-            "rail_velocity": var(K.VR, "", "m/s", "rail velocity (up positive)"),
-            "sleeper_displacement": var(K.US, "", "m", "sleeper displacement from static equilibrium (up positive)"),
-            "sleeper_velocity": var(K.VS, "", "m/s", "sleeper velocity (up positive)"),
-            "irregularity": var(K.EPS, "", "m", f"wheel irregularity under the contact ({geometry} geometry)"),
-            "rail_roughness": var(K.ROUGH, "", "m", "rail roughness height under the contact"),
-            "wheel_arc_position": xr.Variable(
-                "time",
-                np.mod(out[:, K.S], circ),
-                {"units": "m", "long_name": "arc position of the contact on the wheel from its mark"},
-            ),
-            "contact_position": var(K.X, "", "m", "track position of the contact"),
-            "speed": xr.Variable("time", profile.speed_at(t), {"units": "m/s", "long_name": "rolling speed"}),
-        },
-        coords={"time": ("time", t, {"units": "s", "long_name": "time from the start of the run"})},
-    )
     two_dof = isinstance(track2dof, TwoDofTrack)
-    if not two_dof:  # the continuous track has no lumped sleeper
-        ds = ds.drop_vars(["sleeper_displacement", "sleeper_velocity"])
+    columns = {
+        "contact_force": K.F,
+        "wheel_displacement": K.UW,
+        "wheel_velocity": K.VW,
+        "rail_displacement": K.UR,
+        "rail_velocity": K.VR,
+        **({"sleeper_displacement": K.US, "sleeper_velocity": K.VS} if two_dof else {}),  # no lumped sleeper
+        "irregularity": K.EPS,
+        "rail_roughness": K.ROUGH,
+    }
+    data = {name: out[:, col] for name, col in columns.items()}
+    data["wheel_arc_position"] = np.mod(out[:, K.S], circ)
+    data["contact_position"] = out[:, K.X]
+    data["speed"] = profile.speed_at(t)
+    ds = contact_dataset(data, {"time": t})
     lost = bool(stats[4] >= 0.0)
     desc = (
         f"simulate_contact: wheel m={wheel.mass:g} kg, P={wheel.static_load:g} N, R={wheel.radius:g} m on a "
@@ -789,7 +777,8 @@ def simulate_contacts(
     -------
     xarray.Dataset
         The variables of :func:`simulate_contact` over (``wheel``, ``time``); per-wheel
-        scalars (peak force, loss of contact, ...) as variables over ``wheel``; ground truth
+        scalars (peak force, loss of contact, ``interaction_time_step``, ``initial_position``, ...)
+        as variables over ``wheel`` (names as in :mod:`railvib.results.schema`); ground truth
         per wheel in ``attrs["irregularities"]``.
     """
     import os
@@ -859,27 +848,13 @@ def simulate_contacts(
         compat="override",
         combine_attrs="drop",
     )
-    ds = ds.assign_coords(wheel=("wheel", np.arange(n), {"units": "1", "long_name": "wheel index"}))
-    units = {
-        "time_step": "s",
-        "n_steps": "1",
-        "n_rejected": "1",
-        "lost_contact": "1",
-        "loss_of_contact_duration": "s",
-        "loss_of_contact_events": "1",
-        "peak_contact_force": "N",
-        "min_contact_force": "N",
-        "static_load": "N",
-    }
-    for key in per_wheel:
-        ds[key] = xr.Variable(
-            "wheel",
-            np.array([r.attrs[key] for r in results]),
-            {"units": units[key], "long_name": key.replace("_", " ")},
-        )
-    ds["start_position"] = xr.Variable("wheel", x0, {"units": "m", "long_name": "contact position at t = 0"})
-    for name in results[0].data_vars:
-        ds[name].attrs = dict(results[0][name].attrs)
+    # the per-wheel outcomes of the runs' attrs as variables over wheel
+    renamed = {"time_step": "interaction_time_step"}
+    per_wheel_data = {renamed.get(k, k): np.array([r.attrs[k] for r in results]) for k in per_wheel}
+    per_wheel_data["initial_position"] = x0
+    ds = ds.merge(contacts_dataset(per_wheel_data, {"wheel": np.arange(n)}))
+    for name, var in ds.variables.items():  # concat dropped them
+        var.attrs = variable_attrs(str(name))
     attrs = {
         k: v
         for k, v in results[0].attrs.items()

@@ -31,6 +31,7 @@ from railvib.passage.kinematics import SpeedLaw
 from railvib.passage.options import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
 from railvib.passage.superpose import QUANTITIES, WEB_BRIDGE_SPACING, superpose
 from railvib.passage.train import Train, TrainWheel
+from railvib.results import passage_dataset, variable_attrs
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -56,26 +57,8 @@ __all__ = [
     "ExecutionOptions",
 ]
 
-_QUANTITY_META = {
-    "displacement": ("rail_displacement", "m", "vertical rail displacement at the sensor, upward positive"),
-    "velocity": ("rail_velocity", "m s-1", "vertical rail velocity at the sensor, upward positive"),
-    "acceleration": ("rail_acceleration", "m s-2", "vertical rail acceleration at the sensor, upward positive"),
-    "foot_bending_strain": (
-        "rail_foot_bending_strain",
-        "1",
-        "longitudinal bending strain at the rail foot under the sensor, tension positive",
-    ),
-    "web_shear_strain": (
-        "rail_web_shear_strain",
-        "1",
-        "shear strain at the rail web's neutral axis (a +-45 deg bridge of gauge spacing web_bridge_spacing), sign of dM/dx",
-    ),
-    "sleeper_acceleration": (
-        "sleeper_acceleration",
-        "m s-2",
-        "vertical sleeper acceleration under the sensor, upward positive",
-    ),
-}
+#: passage variable (railvib.results.schema) of each quantity a passage may ask for
+_VARIABLE = {q: q if q.startswith("sleeper") else f"rail_{q}" for q in QUANTITIES}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -561,11 +544,7 @@ def simulate_passage(
         execution.progress("response", 1, 1)
     ds = assemble(inputs, setup, plan, forces, signals)
     if "web_shear_strain" in inputs.quantities:
-        ds["web_bridge_spacing"] = (
-            "sensor",
-            spacing,
-            {"units": "m", "long_name": "spacing of the two +-45 deg gauge pairs of the web shear bridge"},
-        )
+        ds["web_bridge_spacing"] = ("sensor", spacing, variable_attrs("web_bridge_spacing"))
     timings = {
         **(
             {}
@@ -593,8 +572,6 @@ def assemble(
 ) -> xr.Dataset:
     """The passage Dataset: forces and positions per wheel, signals per sensor, per-wheel data,
     the flat ground truth (:func:`railvib.passage.truth.flat_ground_truth`) and the model's attrs."""
-    import xarray as xr
-
     import railvib
     from railvib.passage.truth import flat_ground_truth
 
@@ -603,113 +580,33 @@ def assemble(
     x_s = inputs.sensors
     time, x0 = forces.time, forces.initial_position
     track, track2dof = inputs.track, setup.track2dof
-    wheel_no = np.arange(1, len(wheels) + 1)
-    ds = xr.Dataset(
-        coords={
-            "time": (
-                "time",
-                time,
-                {"units": "s", "long_name": "time from the start of the passage", "standard_name": "time"},
-            ),
-            "wheel": (
-                "wheel",
-                wheel_no,
-                {"units": "1", "long_name": "wheel (axle) number from the front of the train, on the modelled rail"},
-            ),
-            "sensor": (
-                "sensor",
-                np.asarray(inputs.sensor_names, dtype=str),
-                {"units": "1", "long_name": "sensor name"},
-            ),
-            "sensor_position": ("sensor", x_s, {"units": "m", "long_name": "sensor position along the rail"}),
+    coords = {
+        "time": time,
+        "wheel": np.arange(1, len(wheels) + 1),
+        "sensor": np.asarray(inputs.sensor_names, dtype=str),
+        "sensor_position": x_s,
+    }
+    data: dict[str, Any] = {"contact_force": forces.force, "contact_position": forces.position}
+    data.update({_VARIABLE[q]: signals[q] for q in inputs.quantities})
+    data.update(
+        {
+            "speed": law(time),
+            "wheel_vehicle": np.array([w.vehicle + 1 for w in wheels]),
+            "wheel_axle_in_vehicle": np.array([w.axle_in_vehicle + 1 for w in wheels]),
+            "axle_offset": np.array([w.offset for w in wheels]),
+            "initial_position": x0,
+            "static_load": np.array([w.wheel.static_load for w in wheels]),
+            "wheel_radius": np.array([w.wheel.radius for w in wheels]),
+            "integrated": np.array(setup.integrate, dtype=np.int8),
+            "lost_contact": forces.lost_contact.astype(np.int8),
+            "loss_of_contact_duration": forces.loss_of_contact_duration,
+            "peak_contact_force": forces.peak_force,
+            "interaction_time_step": forces.time_step,
+            "sensor_passage_time": law.time_at_distance(np.maximum(x_s[None, :] - x0[:, None], 0.0)),
+            "wheel_irregularities": np.array([_describe(w.irregularities, w.wheel.radius) for w in wheels], dtype=str),
         }
     )
-    ds["contact_force"] = (
-        ("wheel", "time"),
-        forces.force,
-        {"units": "N", "long_name": "wheel-rail contact force, positive in compression"},
-    )
-    ds["contact_position"] = (
-        ("wheel", "time"),
-        forces.position,
-        {"units": "m", "long_name": "position of the wheel-rail contact (axle) along the rail"},
-    )
-    for q in inputs.quantities:
-        name, unit, long_name = _QUANTITY_META[q]
-        values = signals[q]
-        ds[name] = (
-            ("sensor", "time"),
-            values,
-            {"units": unit, "long_name": long_name},
-        )
-    ds["speed"] = ("time", law(time), {"units": "m s-1", "long_name": "train speed"})
-    ds["wheel_vehicle"] = (
-        "wheel",
-        np.array([w.vehicle + 1 for w in wheels]),
-        {"units": "1", "long_name": "vehicle number from the front of the train"},
-    )
-    ds["wheel_axle_in_vehicle"] = (
-        "wheel",
-        np.array([w.axle_in_vehicle + 1 for w in wheels]),
-        {"units": "1", "long_name": "axle number within the vehicle, from its front"},
-    )
-    ds["axle_offset"] = (
-        "wheel",
-        np.array([w.offset for w in wheels]),
-        {"units": "m", "long_name": "distance of the axle behind the leading axle"},
-    )
-    ds["initial_position"] = ("wheel", x0, {"units": "m", "long_name": "position of the axle at time 0"})
-    ds["static_load"] = (
-        "wheel",
-        np.array([w.wheel.static_load for w in wheels]),
-        {"units": "N", "long_name": "static wheel load"},
-    )
-    ds["wheel_radius"] = (
-        "wheel",
-        np.array([w.wheel.radius for w in wheels]),
-        {"units": "m", "long_name": "nominal wheel rolling radius"},
-    )
-    ds["integrated"] = (
-        "wheel",
-        np.array(setup.integrate, dtype=np.int8),
-        {
-            "units": "1",
-            "long_name": "1 if the wheel's interaction was integrated, 0 if its force is the static load (smooth wheel, smooth rail)",
-        },
-    )
-    ds["lost_contact"] = (
-        "wheel",
-        forces.lost_contact.astype(np.int8),
-        {"units": "1", "long_name": "1 if the wheel lost contact with the rail during the passage"},
-    )
-    ds["loss_of_contact_duration"] = (
-        "wheel",
-        forces.loss_of_contact_duration,
-        {"units": "s", "long_name": "total time the wheel was out of contact"},
-    )
-    ds["peak_contact_force"] = (
-        "wheel",
-        forces.peak_force,
-        {
-            "units": "N",
-            "long_name": "largest contact force over every integration step (static load if not integrated)",
-        },
-    )
-    ds["interaction_time_step"] = (
-        "wheel",
-        forces.time_step,
-        {"units": "s", "long_name": "integration step of the wheel's interaction run (NaN if not integrated)"},
-    )
-    ds["sensor_passage_time"] = (
-        ("wheel", "sensor"),
-        law.time_at_distance(np.maximum(x_s[None, :] - x0[:, None], 0.0)),
-        {"units": "s", "long_name": "time at which the axle is over the sensor"},
-    )
-    ds["wheel_irregularities"] = (
-        "wheel",
-        np.array([_describe(w.irregularities, w.wheel.radius) for w in wheels], dtype=str),
-        {"units": "1", "long_name": "irregularities on the wheel (JSON)"},
-    )
+    ds = passage_dataset(data, coords)
     truth = flat_ground_truth(wheels, law, x0, x_s, plan.duration)
     ds = ds.merge(truth)
     ds.attrs.update(

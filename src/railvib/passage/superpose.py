@@ -132,8 +132,8 @@ def _track_quantity(
 
 def _response_values(resp: Any, quantity: str, n_sensor: int, n_time: int) -> np.ndarray:
     """The (sensor, time) array of one quantity from rail_response's Dataset."""
-    for name in (f"rail_{quantity}", quantity):
-        if name in resp:
-            values = np.asarray(resp[name].transpose("sensor", "time").values)
-            return values.reshape(n_sensor, n_time)
+    name = f"rail_{quantity}"  # the result schema's name (railvib.results)
+    if name in resp:
+        values = np.asarray(resp[name].transpose("sensor", "time").values)
+        return values.reshape(n_sensor, n_time)
     raise KeyError(f"rail_response returned no {quantity!r} (has {list(resp.data_vars)})")  # pragma: no cover

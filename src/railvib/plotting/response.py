@@ -4,7 +4,7 @@ from __future__ import annotations
 
 __all__ = ["plot_rail_response", "plot_figure3"]
 
-_SCALE = {"displacement": (1e3, "mm"), "velocity": (1e3, "mm/s"), "acceleration": (1.0, "m/s²")}
+_SCALE = {"rail_displacement": (1e3, "mm"), "rail_velocity": (1e3, "mm/s"), "rail_acceleration": (1.0, "m/s²")}
 
 
 def plot_rail_response(
@@ -12,7 +12,7 @@ def plot_rail_response(
     ax=None,
     *,
     sensor: int = 0,
-    quantity: str = "displacement",
+    quantity: str = "rail_displacement",
     label: str | None = None,
     title: str | None = None,
     steady=None,
@@ -27,7 +27,7 @@ def plot_rail_response(
         Axes to draw in; new ones if None.
     sensor : int
         Sensor index.
-    quantity : {"displacement", "velocity", "acceleration"}
+    quantity : {"rail_displacement", "rail_velocity", "rail_acceleration"}
         Variable to plot (displacement and velocity in mm, mm/s; acceleration in m/s²).
     label : str or None
         Legend label.
@@ -52,7 +52,7 @@ def plot_rail_response(
         ax.plot(t, scale * steady, color="0.4", lw=0.8, ls="--", label="steady moving load")
     ax.axhline(0.0, color="0.6", lw=0.5)
     ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"rail {quantity} [{unit}]")
+    ax.set_ylabel(f"{quantity.replace('_', ' ')} [{unit}]")
     if title:
         ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
@@ -114,7 +114,7 @@ def plot_figure3(
         for ax, ds in zip(axes, compare):
             ax.plot(
                 ds["time"].values,
-                1e3 * ds["displacement"].isel(sensor=sensor).values,
+                1e3 * ds["rail_displacement"].isel(sensor=sensor).values,
                 color="tab:orange",
                 lw=0.6,
                 alpha=0.9,

@@ -52,14 +52,10 @@ import numpy as np
 from railvib._validation import RailvibInputError, check_array, check_choice, check_positive
 from railvib.response.kernel import QUANTITIES, TrackKernel, _tail_time, track_kernel
 from railvib.response.receptance import normalize_damping
+from railvib.results import response_dataset
 
 __all__ = ["rail_response", "convolve_loads"]
 
-_LONG_NAMES = {
-    "displacement": "vertical rail displacement at the sensor (upward positive)",
-    "velocity": "vertical rail velocity at the sensor (upward positive)",
-    "acceleration": "vertical rail acceleration at the sensor (upward positive)",
-}
 _MAX_EXTENSION = 10.0  # [s] longest steady extrapolation before/after the record
 _FFT_WORKERS = 2  # threads of the FFTs over the rank columns (results identical to one thread)
 
@@ -368,7 +364,8 @@ def rail_response(
     Returns
     -------
     xarray.Dataset
-        Variables per quantity over (``sensor``, ``time``), upward positive, with coordinates
+        ``rail_displacement`` [m], ``rail_velocity`` [m/s], ``rail_acceleration`` [m/s²] (those
+        of ``quantities``) over (``sensor``, ``time``), upward positive, with coordinates
         ``time`` [s], ``sensor`` (index) and ``sensor_position`` [m]; kernel description in attrs.
 
     References
@@ -378,8 +375,6 @@ def rail_response(
     .. [2] A. Nordborg, "Vertical rail vibrations: pointforce excitation", *Acta Acustica united
        with Acustica* 84 (1998) 280–288.
     """
-    import xarray as xr
-
     import railvib
     from railvib.track import ContinuousTrack
 
@@ -423,15 +418,8 @@ def rail_response(
     fe, xe = _extend(f2, x2, n_in, n_out, step)
     raw = convolve_loads(kernel, fe, xe, s, quantities, method)
 
-    coords = {
-        "sensor": ("sensor", np.arange(s.size), {"long_name": "sensor index", "units": "1"}),
-        "sensor_position": ("sensor", s, {"long_name": "sensor position along the track", "units": "m"}),
-        "time": ("time", t, {"long_name": "time", "units": "s"}),
-    }
-    data = {
-        q: (("sensor", "time"), raw[q][:, n_in : n_in + t.size], {"units": QUANTITIES[q], "long_name": _LONG_NAMES[q]})
-        for q in quantities
-    }
+    coords = {"sensor": np.arange(s.size), "sensor_position": s, "time": t}
+    data = {f"rail_{q}": raw[q][:, n_in : n_in + t.size] for q in quantities}
     attrs = {
         "railvib_version": railvib.__version__,
         "title": "rail response at fixed sensors under moving loads",
@@ -443,4 +431,4 @@ def rail_response(
         "sign_convention": "upward positive; force positive pressing the rail down",
         **kernel.describe(),
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    return response_dataset(data, coords, attrs)

@@ -24,27 +24,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from railvib._validation import RailvibInputError
+from railvib.results import MEASURED_QUANTITIES, VARIABLES, record_dataset
 
 __all__ = ["RECORD_QUANTITIES", "TRUTH_NAMES", "make_record", "validate_record", "RecordError"]
 
 #: Record quantities and their units (CF/UDUNITS, SI): a record always holds them in these units.
-RECORD_QUANTITIES = {
-    "rail_displacement": "m",
-    "rail_velocity": "m s-1",
-    "rail_acceleration": "m s-2",
-    "rail_foot_bending_strain": "1",
-    "rail_web_shear_strain": "1",
-    "sleeper_acceleration": "m s-2",
-}
-
-_LONG_NAMES = {
-    "rail_displacement": "vertical rail displacement, upward positive",
-    "rail_velocity": "vertical rail velocity, upward positive",
-    "rail_acceleration": "vertical rail acceleration, upward positive",
-    "rail_foot_bending_strain": "longitudinal bending strain at the rail foot, tension positive",
-    "rail_web_shear_strain": "shear strain at the rail web's neutral axis (±45° bridge)",
-    "sleeper_acceleration": "vertical sleeper acceleration, upward positive",
-}
+RECORD_QUANTITIES = {q: VARIABLES[q].units for q in MEASURED_QUANTITIES}
 
 #: Names of ground-truth variables, dimensions and attributes that a record must not contain.
 TRUTH_NAMES = (
@@ -101,7 +86,9 @@ def make_record(
     axle_counter_position : float, optional
         Position of the axle counter [m] (required with ``axle_counter_time``).
     channel_attrs : dict, optional
-        Extra per-channel coordinates, name -> (values, attrs) (e.g. ``channel_kind``).
+        Extra per-channel coordinates, name -> (values, attrs) (e.g. ``channel_kind``); each
+        must be a record variable of the result schema (:mod:`railvib.results.schema`), whose
+        units and long name it gets (the attrs given are not used).
     attrs : dict, optional
         Extra global attributes (no ground truth).
 
@@ -109,51 +96,30 @@ def make_record(
     -------
     xarray.Dataset
     """
-    import xarray as xr
-
     from railvib._validation import check_positive
 
     fs = check_positive("sample_rate", sample_rate, "Hz")
-    data = np.asarray(signal, dtype=float)
-    if data.ndim != 2:
-        raise RecordError("signal", data, f"a (channel, time) array (got {data.ndim}-D)")
-    n_ch, n_t = data.shape
+    samples = np.asarray(signal, dtype=float)
+    if samples.ndim != 2:
+        raise RecordError("signal", samples, f"a (channel, time) array (got {samples.ndim}-D)")
+    n_ch, n_t = samples.shape
     coords = {
-        "channel": ("channel", np.asarray(list(channels), dtype=str), {"long_name": "channel name"}),
-        "time": (
-            "time",
-            np.arange(n_t) / fs,
-            {"units": "s", "long_name": "time from the start of the record", "standard_name": "time"},
-        ),
-        "channel_position": (
-            "channel",
-            np.asarray(positions, dtype=float),
-            {"units": "m", "long_name": "channel position along the rail (train moving towards +x)"},
-        ),
-        "channel_quantity": ("channel", np.asarray(list(quantities), dtype=str), {"long_name": "measured quantity"}),
-        "channel_units": (
-            "channel",
-            np.asarray([RECORD_QUANTITIES.get(q, "?") for q in quantities], dtype=str),
-            {"long_name": "units of the channel's signal (CF/UDUNITS)"},
-        ),
+        "channel": np.asarray(list(channels), dtype=str),
+        "time": np.arange(n_t) / fs,
+        "channel_position": np.asarray(positions, dtype=float),
+        "channel_quantity": np.asarray(list(quantities), dtype=str),
+        "channel_units": np.asarray([RECORD_QUANTITIES.get(q, "?") for q in quantities], dtype=str),
     }
-    for name, (values, var_attrs) in (channel_attrs or {}).items():
-        coords[name] = ("channel", np.asarray(values), dict(var_attrs))
-    ds = xr.Dataset(coords=coords)
-    ds["signal"] = (("channel", "time"), data, {"long_name": "measured signal (units per channel in channel_units)"})
+    # extra per-channel values: units and long name are the schema's (railvib.results)
+    coords.update({name: np.asarray(values) for name, (values, _) in (channel_attrs or {}).items()})
+    data = {"signal": samples}
+    extra = None
     if axle_counter_time is not None:
         if axle_counter_position is None:
             raise RecordError("axle_counter_position", None, "a position [m] given with axle_counter_time")
-        ds["axle_counter_time"] = (
-            "axle_event",
-            np.asarray(axle_counter_time, dtype=float),
-            {
-                "units": "s",
-                "long_name": "axle passing time at the axle counter",
-                "position": float(axle_counter_position),
-            },
-        )
-    ds.attrs.update({"Conventions": "CF-1.10", "sample_rate": fs, **(attrs or {})})
+        data["axle_counter_time"] = np.asarray(axle_counter_time, dtype=float)
+        extra = {"axle_counter_time": {"position": float(axle_counter_position)}}
+    ds = record_dataset(data, coords, {"Conventions": "CF-1.10", "sample_rate": fs, **(attrs or {})}, extra=extra)
     validate_record(ds)
     return ds
 
@@ -238,4 +204,4 @@ def validate_record(ds, source: str = "record") -> None:
 
 def quantity_long_name(quantity: str) -> str:
     """Description of a record quantity (for figures and files)."""
-    return _LONG_NAMES[quantity]
+    return VARIABLES[quantity].long_name
