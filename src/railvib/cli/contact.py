@@ -1,28 +1,30 @@
 """``railvib contact``: paper Figure 2 — contact force without irregularity and with a wheel flat.
 
-Parses arguments (or a TOML file), builds the track (preset fitted to 2-DOF), the wheel and the
-flat, calls :func:`railvib.interaction.simulate_contact` twice and plots/saves. No physics here.
+Parses arguments (or a TOML file), builds the track, the vehicle and the flat, calls
+:func:`railvib.experiments.figure2` (the paper profile: 2-DOF track fitted 10–500 Hz) and
+plots/saves. No physics here.
 Precedence: built-in defaults < ``--config`` file < explicit command-line options.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import typer
 
 from railvib.cli._errors import interruptible
 from railvib.cli.app import app
+from railvib.experiments import paper
 from railvib.scenario._schema import ScenarioModel, bounded
 
 __all__ = ["ContactConfig", "contact"]
 
-#: Defaults of the Figure-2 reproduction.
-DEFAULT_SPEED_KMH = 65.0
-DEFAULT_FLAT_LENGTH_MM = 50.0
-DEFAULT_FLAT_POSITION = 0.5
-DEFAULT_DURATION = 0.5
+#: Defaults of the Figure-2 reproduction (railvib.experiments.paper).
+DEFAULT_SPEED_KMH = paper.SPEED_KMH
+DEFAULT_FLAT_LENGTH_MM = 1e3 * paper.FLAT_LENGTH
+DEFAULT_FLAT_POSITION = paper.FLAT_POSITION
+DEFAULT_DURATION = paper.FIGURE2_DURATION
 #: The track of ``railvib contact`` (the library's default preset), named in --help.
 _DEFAULT_TRACK = "mpe2017"
 
@@ -226,16 +228,14 @@ def contact(
             raise _option_error(exc, _FLAT_OPTIONS, "option") from None
         raise _option_error(exc, _FLAT_KEYS, "config") from None
 
-    from railvib.interaction import simulate_contact
-    from railvib.track import TwoDofTrack
+    from railvib.experiments import figure2
 
-    track2dof = TwoDofTrack.fit(continuous, 10.0, 500.0)
+    result = figure2(
+        continuous, vehicle, irregularity, speed_kmh=speed, duration=dur, geometry=geo, time_step=h, output_step=dt_out
+    )
+    ds_round, ds_flat = result.no_irregularity, result.flat
     wheel = vehicle.wheel()
     v = speed / 3.6
-    kwargs: dict[str, Any] = dict(time_step=h, output_step=dt_out)
-    ds_round = simulate_contact(track2dof, wheel, v, dur, None, geo, **kwargs)
-    ds_flat = simulate_contact(track2dof, wheel, v, dur, irregularity, geo, **kwargs)
-
     irr_meta = ds_flat.attrs["irregularity"] or {}
     typer.echo(
         f"railvib contact: {speed:g} km/h, wheel P = {wheel.static_load / 1e3:.2f} kN, m_w = {wheel.mass:g} kg, "
@@ -251,17 +251,9 @@ def contact(
         f"period 2πR/v = {wheel.circumference / v * 1e3:.1f} ms"
     )
     if out is not None:
-        from railvib.cli._results import stack_cases
         from railvib.io import write_dataset
 
-        both = stack_cases(ds_round, ds_flat)
-        both.attrs = {
-            "description": "railvib contact (paper Figure 2): runs without irregularity and with a flat",
-            "railvib_version": ds_flat.attrs["railvib_version"],
-            "run_no_irregularity": dict(ds_round.attrs),
-            "run_flat": dict(ds_flat.attrs),
-        }
-        write_dataset(both, out)
+        write_dataset(result.to_dataset(), out)
         typer.echo(f"  wrote {out}")
     if plot is not None:
         import matplotlib
@@ -270,15 +262,9 @@ def contact(
         import matplotlib.pyplot as plt
 
         from railvib.io import save_figure
-        from railvib.plotting.contact import plot_figure2
+        from railvib.plotting.paper import plot_paper_figure
 
-        axes = plot_figure2(ds_round, ds_flat)
-        fig = axes[0].figure
-        fig.suptitle(
-            f"Contact force history at {speed:g} km/h (railvib, paper Figure 2)\npaper profile: 2-DOF track fitted 10–500 Hz, {geo} contact",
-            fontsize=11,
-        )
-        fig.tight_layout()
+        fig = plot_paper_figure(result)[0].figure
         save_figure(fig, plot, dpi=130)
         plt.close(fig)
         typer.echo(f"  wrote {plot}")

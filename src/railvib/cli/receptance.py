@@ -1,8 +1,8 @@
 """``railvib receptance``: Figure 1 of the paper — continuous track against its fitted 2-DOF.
 
-Parses arguments, calls :meth:`railvib.track.TwoDofTrack.fit` and
-:func:`railvib.plotting.receptance.plot_receptance`, prints the fitted parameters and writes the
-figure and, on request, the data (CSV or NetCDF), every file atomically.
+Parses arguments, builds the track, calls :func:`railvib.experiments.figure1` (the 2-DOF fit
+of the paper profile) and :func:`railvib.plotting.paper.plot_paper_figure`, prints the fitted
+parameters and writes the figure and, on request, the data (CSV or NetCDF), every file atomically.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ from railvib.cli.app import app
 
 _PLOT_FORMATS = ("png", "pdf", "svg")
 _OUT_FORMATS = (".csv", ".nc")
-_N_OUTPUT = 500
 #: The track when neither --preset nor --track is given (railvib.track.DEFAULT_TRACK_PRESET).
 _DEFAULT_TRACK = "mpe2017"
 #: Column names of the CSV written by --out (one plain header row after the '#' comment lines).
@@ -84,19 +83,15 @@ def receptance(
         track = get_track_preset(name)
         source = f"preset {name}"
 
-    import numpy as np
+    from railvib.experiments import figure1
 
-    from railvib.track.twodof import TwoDofTrack
-
-    twodof = TwoDofTrack.fit(track, fmin=fmin, fmax=fmax)
-    _print_result(source, twodof)
-
-    f = np.linspace(fmin, fmax, _N_OUTPUT)
+    result = figure1(track, fmin=fmin, fmax=fmax, source=source)
+    _print_result(source, result.twodof)
     if out is not None:
-        _write_data(out, f, track, twodof, source)
+        _write_data(out, result)
         typer.echo(f"wrote {out}")
     if not no_plot:
-        _write_plot(plot, f, track, twodof, source)
+        _write_plot(plot, result)
         typer.echo(f"wrote {plot}")
 
 
@@ -118,31 +113,8 @@ def _print_result(source: str, twodof) -> None:
     console.print(str(twodof.fit_report))
 
 
-def _dataset(f, track, twodof, source: str):
-    import dataclasses
-
-    import railvib
-    from railvib.results import receptance_dataset
-
-    report = dataclasses.asdict(twodof.fit_report)
-    return receptance_dataset(
-        {"continuous_receptance": track.receptance(f), "twodof_receptance": twodof.receptance(f)},
-        {"frequency": f},
-        attrs={
-            "railvib_version": railvib.__version__,
-            "track_source": source,
-            "track": track.as_dict(),
-            "track_units": track.units(),
-            "twodof": twodof.as_dict(),
-            "twodof_units": twodof.units(),
-            "fit_report": report,
-            "sign_convention": "receptance: displacement in the force direction per unit force; e^{iwt}",
-        },
-    )
-
-
-def _write_data(out: Path, f, track, twodof, source: str) -> None:
-    ds = _dataset(f, track, twodof, source)
+def _write_data(out: Path, result) -> None:
+    ds = result.to_dataset()
     if out.suffix.lower() == ".nc":
         from railvib.io import write_dataset
 
@@ -155,36 +127,28 @@ def _write_data(out: Path, f, track, twodof, source: str) -> None:
     a = ds["continuous_receptance"].values
     b = ds["twodof_receptance"].values
     header = (
-        f"# railvib {ds.attrs['railvib_version']} receptance; track: {source}\n"
+        f"# railvib {ds.attrs['railvib_version']} receptance; track: {result.source}\n"
         "# receptance = displacement in the force direction per unit force, e^{iwt} time dependence\n"
         f"{','.join(CSV_COLUMNS)}\n"
     )
-    table = np.column_stack([f, a.real, a.imag, b.real, b.imag])
+    table = np.column_stack([result.frequency, a.real, a.imag, b.real, b.imag])
     with atomic_path(out) as tmp:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(header)
             np.savetxt(fh, table, delimiter=",", fmt="%.10e")
 
 
-def _write_plot(path: Path, f, track, twodof, source: str) -> None:
+def _write_plot(path: Path, result) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from railvib.io import save_figure
-    from railvib.plotting.receptance import plot_receptance
+    from railvib.plotting.paper import plot_paper_figure
 
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(7.0, 6.5), constrained_layout=True)
+    fig = plot_paper_figure(result)[0].figure
     try:
-        plot_receptance(track, twodof, f=f, ax=axes)
-        r = twodof.fit_report
-        fig.suptitle(
-            f"Rail vertical point receptance — {source} (paper Figure 1, paper profile)\n"
-            f"2-DOF fit: amplitude error ≤ {r.worst_amplitude_error_db:.1f} dB, "
-            f"phase error ≤ {r.worst_phase_error_deg:.0f}°",
-            fontsize="medium",
-        )
         save_figure(fig, path, dpi=120)
     finally:
         plt.close(fig)

@@ -1,30 +1,30 @@
 """``railvib response``: paper Figure 3 — rail deflection at a fixed point as a wheel passes.
 
-Runs the Figure 2 scenarios (a wheel at 65 km/h without and with a wheel flat) with
-:func:`railvib.interaction.simulate_contact` on the fitted 2-DOF track, then convolves each
-contact force with the continuous track's impulse response at a fixed sensor
-(:func:`railvib.response.rail_response`), and plots/saves. No physics here.
+Parses arguments and calls :func:`railvib.experiments.figure3`: the Figure 2 runs (paper
+profile: a wheel at 65 km/h without and with a wheel flat on the fitted 2-DOF track), each
+contact force convolved with the continuous track's kernel at a fixed sensor, the default
+model's causal damping drawn with the paper's hysteretic model overlaid; plots/saves. No
+physics here.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import typer
 
 from railvib.cli._errors import interruptible
 from railvib.cli.app import app
+from railvib.experiments import paper
 
 __all__ = ["response"]
 
-#: Defaults of the Figure-3 reproduction.
-DEFAULT_SPEED_KMH = 65.0
-DEFAULT_FLAT_LENGTH_MM = 50.0
-DEFAULT_DURATION = 1.0  # [s]
+#: Defaults of the Figure-3 reproduction (railvib.experiments.paper).
+DEFAULT_SPEED_KMH = paper.SPEED_KMH
+DEFAULT_FLAT_LENGTH_MM = 1e3 * paper.FLAT_LENGTH
+DEFAULT_DURATION = paper.FIGURE3_DURATION  # [s]
 DEFAULT_SENSOR = 0.0  # [m]
-DEFAULT_SAMPLE_RATE = 10_000.0  # [Hz] of the rail response
-_FORCE_OVERSAMPLING = 5  # contact force sampled at this multiple of the response rate
+DEFAULT_SAMPLE_RATE = paper.FIGURE3_SAMPLE_RATE  # [Hz] of the rail response
 
 
 @app.command("response")
@@ -85,57 +85,31 @@ def response(
     if out is not None:
         check_output_path(out, "--out", (".nc",))
 
-    import numpy as np
-
-    from railvib.interaction import simulate_contact
-    from railvib.irregularity import FreshFlat
-    from railvib.response import rail_response, steady_moving_load, track_kernel
-    from railvib.track import DEFAULT_TRACK_PRESET, TwoDofTrack, get_track_preset
+    from railvib.cli._status import stage
+    from railvib.experiments import figure3
+    from railvib.track import DEFAULT_TRACK_PRESET, get_track_preset
     from railvib.vehicle import get_vehicle_preset
 
     continuous = get_track_preset(preset if preset is not None else DEFAULT_TRACK_PRESET)
-    wheel = get_vehicle_preset(vehicle_preset).wheel()
-    v = speed_kmh / 3.6
-    start = sensor - 0.5 * v * duration  # the wheel passes the sensor half-way through the run
-    if flat_position is None:
-        # Put the flat's impact on the sensor: the contact reaches the sensor at arc length v T/2.
-        flat_position = float(np.mod(sensor - start, wheel.circumference))
-    flat = FreshFlat(length=flat_length, position=flat_position)
-    from railvib.cli._status import stage
-
-    with stage("fitting the 2-DOF track and simulating the contact force"):
-        track2dof = TwoDofTrack.fit(continuous, 10.0, 500.0)
-        step = 1.0 / (_FORCE_OVERSAMPLING * fs)
-        kwargs: dict[str, Any] = dict(start_position=start, output_step=step)
-        ds_round = simulate_contact(track2dof, wheel, v, duration, None, geometry, **kwargs)
-        ds_flat = simulate_contact(track2dof, wheel, v, duration, flat, geometry, **kwargs)
-
-    # the comparison curve: the paper's hysteretic kernel beside any other, the causal one beside it
-    other_damping = "causal" if damping == "hysteretic" else "hysteretic"
-    with stage(f"building the track impulse responses ({damping} and {other_damping} kernels)"):
-        kernel = track_kernel(continuous, fs, damping)
-        other = track_kernel(continuous, fs, other_damping)
-
-    def respond(ds, k):
-        return rail_response(
+    vehicle = get_vehicle_preset(vehicle_preset)
+    other = "causal" if damping == "hysteretic" else "hysteretic"
+    with stage(f"paper profile contact forces, {damping} and {other} rail responses at the sensor"):
+        result = figure3(
             continuous,
-            ds["time"].values,
-            ds["contact_force"].values,
-            ds["contact_position"].values,
-            [sensor],
-            kernel=k,
+            vehicle,
+            speed_kmh=speed_kmh,
+            flat_length=flat_length,
+            flat_position=flat_position,
+            duration=duration,
+            sensor=sensor,
+            damping=damping,
             sample_rate=fs,
+            geometry=geometry,
         )
-
-    with stage("convolving the moving contact forces at the sensor"):
-        r_round, r_flat = respond(ds_round, kernel), respond(ds_flat, kernel)
-        c_round, c_flat = respond(ds_round, other), respond(ds_flat, other)
-    t = r_round["time"].values
-    x_load = start + v * t
-    # the steady bowl of the model the kernel convolves with: a causal band limit's lag included
-    window = kernel.band_window if kernel.band_limit == "causal" else None
-    steady = steady_moving_load(continuous, v, wheel.static_load, sensor - x_load, kernel.damping, band_window=window)
-
+    kernel, r_round, r_flat = result.kernel, *result.responses
+    c_round = result.overlay[0]
+    ds_flat = result.contact.flat
+    wheel = vehicle.wheel()
     u0 = r_round.rail_displacement.isel(sensor=0).values
     u1 = r_flat.rail_displacement.isel(sensor=0).values
     typer.echo(
@@ -143,33 +117,17 @@ def response(
         f"{kernel.damping} kernel (rank {kernel.rank}, {kernel.max_frequency:g} Hz band, {1e3 * kernel.x_extent:.0f} mm x {1e3 * (kernel.n_acausal + kernel.n_causal) / fs:.0f} ms)"
     )
     typer.echo(
-        f"  round wheel: min deflection {1e3 * u0.min():.4f} mm (steady moving load {1e3 * steady.min():.4f} mm; "
-        f"{other.damping} kernel {1e3 * c_round.rail_displacement.min().item():.4f} mm)"
+        f"  round wheel: min deflection {1e3 * u0.min():.4f} mm (steady moving load {1e3 * result.steady.min():.4f} mm; "
+        f"{result.overlay_kernel.damping} kernel {1e3 * c_round.rail_displacement.min().item():.4f} mm)"
     )
     typer.echo(
         f"  flat {1e3 * flat_length:g} mm: deflection {1e3 * u1.min():.4f} .. {1e3 * u1.max():.4f} mm, "
         f"peak contact force {ds_flat.attrs['peak_contact_force'] / 1e3:.1f} kN, lost contact {ds_flat.attrs['lost_contact']}"
     )
     if out is not None:
-        from railvib.cli._results import stack_cases
         from railvib.io import write_dataset
 
-        both = stack_cases(r_round, r_flat)
-        both["steady_displacement"] = (
-            ("time",),
-            steady,
-            {"units": "m", "long_name": "steady moving-load deflection at the sensor (upward positive)"},
-        )
-        both.attrs = {
-            "description": "railvib response (paper Figure 3): rail response at a fixed point, without irregularity and with a flat",
-            "railvib_version": r_flat.attrs["railvib_version"],
-            "speed": v,
-            "static_load": wheel.static_load,
-            "flat_length": flat_length,
-            "flat_position": flat_position,
-            **kernel.describe(),
-        }
-        write_dataset(both, out)
+        write_dataset(result.to_dataset(), out)
         typer.echo(f"  wrote {out}")
     if plot is not None:
         import matplotlib
@@ -178,17 +136,9 @@ def response(
         import matplotlib.pyplot as plt
 
         from railvib.io import save_figure
-        from railvib.plotting.response import plot_figure3
+        from railvib.plotting.paper import plot_paper_figure
 
-        axes = plot_figure3(
-            r_round, r_flat, steady=steady, compare=(c_round, c_flat), labels=(kernel.damping, other.damping)
-        )
-        fig = axes[0].figure
-        fig.suptitle(
-            f"Rail deflection at a fixed point, {speed_kmh:g} km/h (railvib, paper Figure 3)\npaper profile: 2-DOF track fitted 10–500 Hz, {geometry} contact",
-            fontsize=11,
-        )
-        fig.tight_layout()
+        fig = plot_paper_figure(result)[0].figure
         save_figure(fig, plot, dpi=130)
         plt.close(fig)
         typer.echo(f"  wrote {plot}")

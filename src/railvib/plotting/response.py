@@ -62,7 +62,14 @@ def plot_rail_response(
 
 
 def plot_figure3(
-    ds_round, ds_flat, axes=None, *, sensor: int = 0, steady=None, compare=None, labels=("hysteretic", "viscous")
+    ds_round,
+    ds_flat,
+    axes=None,
+    *,
+    sensor: int = 0,
+    steady=None,
+    compare=None,
+    labels=("default model (causal damping)", "paper's model (hysteretic damping)"),
 ):
     """Paper Figure 3: rail deflection at a fixed point, (a) round wheel, (b) wheel with a flat.
 
@@ -77,9 +84,10 @@ def plot_figure3(
     steady : array_like or None
         Steady moving-load deflection on the time axis, drawn dashed in panel a.
     compare : (Dataset, Dataset) or None
-        The same two runs with the other damping model of the kernel, drawn thin.
+        The same two runs with another model of the rail (the paper's hysteretic damping), drawn
+        thin over them.
     labels : (str, str)
-        Names of the main and the comparison kernel (legend).
+        Legend names of the main and the overlaid model.
 
     Returns
     -------
@@ -99,7 +107,7 @@ def plot_figure3(
         ds_round,
         axes[0],
         sensor=sensor,
-        label=f"round wheel, {labels[0]} track",
+        label=f"round wheel, {labels[0]}",
         steady=steady,
         title=f"a. Wheel without any irregularity (sensor at x = {x_s:g} m)",
     )
@@ -107,7 +115,7 @@ def plot_figure3(
         ds_flat,
         axes[1],
         sensor=sensor,
-        label=f"wheel with a flat, {labels[0]} track",
+        label=f"wheel with a flat, {labels[0]}",
         title="b. Wheel with a wheel flat",
     )
     if compare is not None:
@@ -118,7 +126,7 @@ def plot_figure3(
                 color="tab:orange",
                 lw=0.6,
                 alpha=0.9,
-                label=f"{labels[1]} track",
+                label=f"{labels[1]}, overlaid",
             )
             ax.legend(fontsize=8, loc="lower right")
     axes[0].set_xlabel("")

@@ -5,7 +5,9 @@ long name wherever it appears: a contact run (``simulate_contact``: kind ``"cont
 ``simulate_contacts``: ``"contacts"``), a rail response (``rail_response``: ``"response"``), a
 passage and its ground truth (``simulate_passage``: ``"passage"``), a measurement record
 (``"record"``, the contract of docs/records.md), a sweep store (``"sweep"``) and a receptance
-table (``railvib receptance --out``: ``"receptance"``). ``dims[kind]`` are the variable's
+table (``railvib receptance --out``: ``"receptance"``) and the paper's figure data
+(:mod:`railvib.experiments`: ``"figure2"`` and ``"figure3"``, the variables of their contact
+runs or rail responses over ``case``). ``dims[kind]`` are the variable's
 dimensions in that kind of result; a variable of no kind is not part of it.
 
 A sweep store holds every passage variable over ``case`` with ``time`` stored as ``sample``
@@ -25,7 +27,7 @@ from types import MappingProxyType
 __all__ = ["Variable", "VARIABLES", "KINDS", "UNITS_PER_CHANNEL", "MEASURED_QUANTITIES", "variable_attrs", "dims_of"]
 
 #: the kinds of result the schema describes
-KINDS = ("contact", "contacts", "response", "passage", "record", "sweep", "receptance")
+KINDS = ("contact", "contacts", "response", "passage", "record", "sweep", "receptance", "figure2", "figure3")
 
 #: the quantities a record's channel may hold (``channel_quantity``; docs/records.md)
 MEASURED_QUANTITIES = (
@@ -341,13 +343,29 @@ _RECEPTANCE = [
     _v("twodof_receptance", "m N-1", "point receptance of the fitted 2-DOF track", receptance=("frequency",)),
 ]
 
-_ALL = [*_COORDS, *_CONTACT_STATE, *_PER_WHEEL, *_SIGNALS, *_TRUTH, *_RECORD, *_SWEEP, *_RECEPTANCE]
+# the paper's figures (railvib.experiments): their runs over case, and what is drawn beside them
+_FIGURE = [
+    _v("case", "1", "run of a paper figure: no_irregularity or flat", figure2=("case",), figure3=("case",)),
+    _v(
+        "steady_displacement",
+        "m",
+        "steady moving-load deflection at the sensor, upward positive",
+        figure3=("time",),
+    ),
+]
+
+_ALL = [*_COORDS, *_CONTACT_STATE, *_PER_WHEEL, *_SIGNALS, *_TRUTH, *_RECORD, *_SWEEP, *_RECEPTANCE, *_FIGURE]
 
 #: name -> :class:`Variable`: every variable of every result railvib makes
 VARIABLES: MappingProxyType = MappingProxyType({v.name: v for v in _ALL})
 assert len(VARIABLES) == len(_ALL), "a variable is named twice in the schema"
 assert all(set(v.dims) <= set(KINDS) for v in _ALL)
 assert set(MEASURED_QUANTITIES) <= set(VARIABLES)
+
+#: paper figure data -> the kind of its runs: Figure 2 of contact runs, Figure 3 of rail responses
+_FIGURE_RUNS = {"figure2": "contact", "figure3": "response"}
+#: coordinates a paper figure's runs share (its other variables are over case)
+_FIGURE_COORDS = ("time", "sensor", "sensor_position")
 
 #: passage dims -> sweep store dims
 _SWEEP_DIMS = {"time": "sample"}
@@ -357,13 +375,20 @@ def dims_of(name: str, kind: str) -> tuple[str, ...] | None:
     """Dimensions of variable ``name`` in a result of ``kind``; None if that kind has no such variable.
 
     A sweep store holds every passage variable (but ``time``, replaced by the ``sample`` index)
-    over ``case``, ``time`` stored as ``sample``.
+    over ``case``, ``time`` stored as ``sample``; a paper figure's data (``"figure2"``,
+    ``"figure3"``) the variables of its contact runs or rail responses over ``case``, with their
+    coordinates.
     """
     var = VARIABLES.get(name)
     if var is None:
         return None
     if kind == "sweep" and kind not in var.dims and "passage" in var.dims and name != "time":
         return ("case", *(_SWEEP_DIMS.get(d, d) for d in var.dims["passage"]))
+    if kind in _FIGURE_RUNS and kind not in var.dims:
+        base = var.dims.get(_FIGURE_RUNS[kind])
+        if base is None:
+            return None
+        return base if name in _FIGURE_COORDS else ("case", *base)
     return var.dims.get(kind)
 
 
