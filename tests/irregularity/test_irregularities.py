@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from railvib._validation import RailvibInputError
+from railvib.io.irregularity import read_measured_profile, read_rail_roughness
 from railvib.irregularity import (
     FreshFlat,
     Harmonics,
-    MeasuredProfile,
     RailRoughness,
     RandomRoughness,
     RoundedFlat,
@@ -107,7 +107,7 @@ def test_measured_profile_csv(tmp_path):
     dev = 1e-5 * np.cos(np.radians(ang) * 3)
     p = tmp_path / "wheel.csv"
     np.savetxt(p, np.c_[ang, dev], delimiter=",", header="angle_deg,deviation_m", comments="")
-    m = MeasuredProfile.from_csv(p)
+    m = read_measured_profile(p)
     assert m.deviation(np.radians(ang) * R, R) == pytest.approx(dev, abs=1e-15)
     # periodic: one revolution later the same
     assert m.deviation(np.radians(10.0) * R + C, R) == pytest.approx(dev[2], abs=1e-15)
@@ -128,7 +128,7 @@ def test_rail_roughness_samples_and_random(tmp_path):
     r = 1e-5 * np.sin(2 * np.pi * x / 0.5)
     p = tmp_path / "rail.csv"
     np.savetxt(p, np.c_[x, r], delimiter=",", header="x_m,height_m", comments="")
-    rough = RailRoughness.from_csv(p)
+    rough = read_rail_roughness(p)
     xi = np.linspace(0.1, 1.9, 37)
     assert rough.height(xi) == pytest.approx(1e-5 * np.sin(2 * np.pi * xi / 0.5), abs=2e-9)
     with pytest.raises(RailvibInputError):

@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from railvib._validation import RailvibInputError, check_array, check_choice, check_finite, check_positive
+from railvib.contact.hertz import linearised_contact_stiffness
 from railvib.irregularity.geometry import CONTACT_GEOMETRIES, IrregularityTable, irregularity_table
 from railvib.irregularity.rail import RailRoughness
 from railvib.irregularity.wheel import WheelIrregularity
@@ -149,7 +150,7 @@ class SpeedProfile:
 def _linear_frequencies(track: TwoDofTrack, wheel: Wheel, load_factor: float = 3.0) -> np.ndarray:
     """Undamped natural angular frequencies [rad/s] of the system linearised at load_factor·P."""
     kh = cast(float, wheel.hertz_constant)  # Wheel fills it in when not given
-    kc = 1.5 * kh ** (2.0 / 3.0) * (load_factor * wheel.static_load) ** (1.0 / 3.0)
+    kc = linearised_contact_stiffness(load_factor * wheel.static_load, kh)
     kw, kr, ks = wheel.suspension_stiffness, track.pad_stiffness, track.ballast_stiffness
     K = np.array([[kw + kc, -kc, 0.0], [-kc, kc + kr, -kr], [0.0, -kr, kr + ks]])
     m = np.array([wheel.mass, track.rail_mass, track.sleeper_mass])

@@ -41,6 +41,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple, cast
 import numpy as np
 
 from railvib._validation import RailvibInputError
+from railvib.contact.hertz import hertz_force, linearised_contact_stiffness, static_compression
 
 if TYPE_CHECKING:
     from railvib.irregularity.geometry import IrregularityTable
@@ -323,7 +324,7 @@ class WheelTrackSystem:
     @property
     def static_compression(self) -> float:
         """δ0 = (P/K_H)^{2/3} [m]."""
-        return (float(self.wheel.static_load) / self.hertz_constant) ** (2.0 / 3.0)
+        return static_compression(float(self.wheel.static_load), self.hertz_constant)
 
     @property
     def static_force(self) -> float:
@@ -348,7 +349,7 @@ class WheelTrackSystem:
         """Hertz force [N] for the state(s) z and the gap input g = ε − r [m]."""
         _, _, c = self.matrices()
         d = self.static_compression + np.asarray(z) @ c - g
-        return self.hertz_constant * np.maximum(d, 0.0) ** 1.5
+        return hertz_force(d, self.hertz_constant)
 
     def rhs(self, z, g):
         """ż for the state z and the gap input g [m] (numpy; for reference solvers)."""
@@ -361,13 +362,13 @@ class WheelTrackSystem:
 
         def f(z, g):
             d = d0 + c @ z - g
-            return M @ z + N * (kh * max(d, 0.0) ** 1.5 - p)
+            return M @ z + N * (hertz_force(d, kh) - p)
 
         return f
 
     def contact_stiffness(self, load: float) -> float:
         """Linearised Hertz stiffness ``dF/dδ = 3/2 K_H^{2/3} F^{1/3}`` [N/m] at the load F [N]."""
-        return 1.5 * self.hertz_constant ** (2.0 / 3.0) * float(load) ** (1.0 / 3.0)
+        return linearised_contact_stiffness(float(load), self.hertz_constant)
 
     def jacobian(self, load_factor: float = 1.0) -> np.ndarray:
         """∂ż/∂z linearised about the contact load ``load_factor·P`` [1/s]."""
@@ -421,7 +422,7 @@ class WheelTrackSystem:
 
         def residual(df):
             d = d0 - g0 - df * compliance
-            return p + df - kh * max(d, 0.0) ** 1.5
+            return p + df - hertz_force(d, kh)
 
         lo, hi = -p, 0.0
         if g0 < 0.0:  # a bump: more load; bracket upward

@@ -11,7 +11,6 @@ import functools
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -191,18 +190,6 @@ class RailRoughness:
         n = check_grid_points(float(x[-1] - x[0]), dx)
         grid = x[0] + dx * np.arange(n)
         return cls(float(x[0]), dx, np.interp(grid, x, r), {"kind": "measured", "source": source})
-
-    @classmethod
-    def from_csv(cls, path, spacing: float | None = None) -> RailRoughness:
-        """Read a CSV with header ``x_m,height_m`` (track position, roughness height)."""
-        from railvib._files import read_csv
-
-        path = Path(path)
-        data = read_csv(path)
-        names = data.dtype.names or ()
-        if not {"x_m", "height_m"} <= set(names):
-            raise RailvibInputError("rail roughness CSV header", ",".join(names), "'x_m,height_m'")
-        return cls.from_samples(np.atleast_1d(data["x_m"]), np.atleast_1d(data["height_m"]), spacing, path.name)
 
     @classmethod
     def random(

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -351,22 +350,6 @@ class MeasuredProfile(WheelIrregularity):
         e.setflags(write=False)
         object.__setattr__(self, "coordinate", c)
         object.__setattr__(self, "deviation_values", e)
-
-    @classmethod
-    def from_csv(cls, path) -> MeasuredProfile:
-        """Read a CSV with a header: ``angle_deg,deviation_m`` or ``arc_length_m,deviation_m``."""
-        from railvib._files import read_csv
-
-        path = Path(path)
-        data = read_csv(path)
-        names = data.dtype.names or ()
-        if "deviation_m" not in names or not ({"angle_deg", "arc_length_m"} & set(names)):
-            raise RailvibInputError(
-                "profile CSV header", ",".join(names), "'angle_deg,deviation_m' or 'arc_length_m,deviation_m'"
-            )
-        unit = "deg" if "angle_deg" in names else "m"
-        coord = data["angle_deg"] if unit == "deg" else data["arc_length_m"]
-        return cls(np.atleast_1d(coord), np.atleast_1d(data["deviation_m"]), unit=unit, source=path.name)
 
     def _arc(self, radius: float) -> np.ndarray:
         return self.coordinate * (math.pi / 180.0) * radius if self.unit == "deg" else self.coordinate

@@ -109,7 +109,9 @@ class IrregularityConfig(ScenarioModel):
             path = Path(given(self.file))
             if base is not None and not path.is_absolute():
                 path = Path(base) / path
-            return irr.MeasuredProfile.from_csv(path)
+            from railvib.io.irregularity import read_measured_profile
+
+            return read_measured_profile(path)
         return irr.RandomRoughness(
             tuple(w * 1e-3 for w in given(self.wavelengths_mm)),
             tuple(given(self.levels_db)),

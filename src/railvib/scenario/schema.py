@@ -169,7 +169,9 @@ class RailRoughnessConfig(ScenarioModel):
             path = Path(given(self.file))
             if not path.is_absolute() and base is not None:
                 path = base / path
-            measured = RailRoughness.from_csv(path, self.spacing)
+            from railvib.io.irregularity import read_rail_roughness
+
+            measured = read_rail_roughness(path, self.spacing)
         # smooth rail outside the profile, Hann fade over `taper` inside its ends
         dx = measured.spacing
         lo, hi = min(start, measured.start), max(end, measured.end)

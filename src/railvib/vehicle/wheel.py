@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from typing import cast
 
 from railvib._validation import check_positive
+from railvib.contact.hertz import linearised_contact_stiffness, static_compression
 
 __all__ = ["Wheel"]
 
@@ -82,13 +83,13 @@ class Wheel:
     def static_compression(self) -> float:
         """Static contact compression δ0 = (P/K_H)^{2/3} [m]."""
         kh = cast(float, self.hertz_constant)  # __post_init__ replaced None by the computed K_H
-        return (self.static_load / kh) ** (2.0 / 3.0)
+        return static_compression(self.static_load, kh)
 
     @property
     def contact_stiffness(self) -> float:
         """Linearised Hertz stiffness at the static load, 1.5 K_H^{2/3} P^{1/3} [N/m]."""
         kh = cast(float, self.hertz_constant)  # __post_init__ replaced None by the computed K_H
-        return 1.5 * kh ** (2.0 / 3.0) * self.static_load ** (1.0 / 3.0)
+        return linearised_contact_stiffness(self.static_load, kh)
 
     def as_dict(self) -> dict[str, float]:
         """The parameters as a plain dict (SI)."""
