@@ -90,11 +90,9 @@ def user_error_message(exc: BaseException) -> str | None:
         name = exc.filename2 if getattr(exc, "filename2", None) is not None else exc.filename
         reason = exc.strerror or str(exc)
         return f"{name}: {reason}" if name is not None else reason
-    try:
-        from pydantic import ValidationError
-    except ImportError:  # pragma: no cover - pydantic is a dependency
-        ValidationError = ()  # type: ignore[assignment]
-    if ValidationError and isinstance(exc, ValidationError):
+    from pydantic import ValidationError
+
+    if isinstance(exc, ValidationError):
         return validation_message(exc)
     try:
         import tomllib

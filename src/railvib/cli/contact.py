@@ -9,7 +9,7 @@ Precedence: built-in defaults < ``--config`` file < explicit command-line option
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal, TypeAlias
 
 import typer
 
@@ -27,6 +27,18 @@ DEFAULT_FLAT_POSITION = paper.FLAT_POSITION
 DEFAULT_DURATION = paper.FIGURE2_DURATION
 #: The track of ``railvib contact`` (the library's default preset), named in --help.
 _DEFAULT_TRACK = "mpe2017"
+
+
+if TYPE_CHECKING:  # the checked ranges below are floats to a type checker
+    _Speed: TypeAlias = float
+    _Duration: TypeAlias = float
+    _TimeStep: TypeAlias = float
+    _OutputStep: TypeAlias = float
+else:
+    _Speed = bounded(0.1, 1000.0, "km/h")
+    _Duration = bounded(0.001, 100.0, "s")
+    _TimeStep = bounded(1e-08, 0.01, "s")
+    _OutputStep = bounded(1e-06, 0.01, "s")
 
 
 class ContactConfig(ScenarioModel):
@@ -49,11 +61,11 @@ class ContactConfig(ScenarioModel):
         position = 0.5
     """
 
-    speed_kmh: bounded(0.1, 1000.0, "km/h") | None = None
-    duration: bounded(0.001, 100.0, "s") | None = None
+    speed_kmh: _Speed | None = None
+    duration: _Duration | None = None
     geometry: Literal["radial", "envelope"] | None = None
-    time_step: bounded(1e-08, 0.01, "s") | None = None
-    output_step: bounded(1e-06, 0.01, "s") | None = None
+    time_step: _TimeStep | None = None
+    output_step: _OutputStep | None = None
     track: dict | None = None
     vehicle: dict | None = None
     irregularity: dict | None = None

@@ -7,12 +7,18 @@ heavy imports happen inside the commands so that ``railvib --help`` stays fast.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import typer
 
 from railvib.cli._errors import interruptible
 from railvib.cli.app import app
+
+if TYPE_CHECKING:  # heavy modules: imported by the commands themselves
+    from railvib.passage.cost import CostEstimate
+    from railvib.passage.simulate import PassagePlan
+    from railvib.passage.train import Train
+    from railvib.scenario.passage import PassageScenario, PreparedScenario
 
 __all__ = ["run", "demo", "validate", "plot"]
 
@@ -140,12 +146,12 @@ def _check_workers(workers: int | None) -> None:
 class _Preflight(NamedTuple):
     """Everything 'run' needs before the simulation; 'validate' stops after building it."""
 
-    scenario: object  #: the PassageScenario as it will be stored with the result
-    prepared: object  #: PreparedScenario
+    scenario: PassageScenario  #: as it will be stored with the result
+    prepared: PreparedScenario
     output: Path
     kind: str
     figure: Path | None
-    estimate: object  #: railvib.passage.cost.CostEstimate
+    estimate: CostEstimate
 
 
 def _preflight(
@@ -269,7 +275,7 @@ def run(
     written = [_write(ds, pre.output, pre.kind)]
     if pre.figure is not None:
         written.append(_figure(ds, pre.figure))
-    if rec is not None:
+    if rec is not None and record is not None:
         from railvib.io.record import write_record
 
         written.append(write_record(rec, record))
@@ -337,7 +343,8 @@ def validate(
     (with the same options) rejects; exit 2 and one line naming the key.
     """
     pre = _preflight(scenario, output, fmt, figure, workers, force, record, truth)
-    sc, train, plan = pre.scenario, pre.prepared.train, pre.prepared.plan
+    # PreparedScenario types its parts as object; they are these
+    sc, train, plan = pre.scenario, cast("Train", pre.prepared.train), cast("PassagePlan", pre.prepared.plan)
     n_irr = sum(len(w.irregularities) for w in sc.wheels)
     typer.echo(
         f"{scenario}: ok — {len(train.vehicles)} vehicle(s), {train.n_wheels} wheels on the modelled rail, "
