@@ -262,21 +262,6 @@ def contact(
         f"({ds_flat.attrs['loss_of_contact_duration'] * 1e3:.2f} ms in {ds_flat.attrs['loss_of_contact_events']} events), "
         f"period 2πR/v = {wheel.circumference / v * 1e3:.1f} ms"
     )
-    if out is not None:
-        from railvib.io import write_dataset
+    from railvib.cli._figures import write_paper_outputs
 
-        write_dataset(result.to_dataset(), out)
-        typer.echo(f"  wrote {out}")
-    if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from railvib.io import save_figure
-        from railvib.plotting.paper import plot_paper_figure
-
-        fig = plot_paper_figure(result)[0].figure
-        save_figure(fig, plot, dpi=130)
-        plt.close(fig)
-        typer.echo(f"  wrote {plot}")
+    write_paper_outputs(result, out, plot)

@@ -91,7 +91,9 @@ def receptance(
         _write_data(out, result)
         typer.echo(f"wrote {out}")
     if not no_plot:
-        _write_plot(plot, result)
+        from railvib.cli._figures import save_paper_figure
+
+        save_paper_figure(result, plot, dpi=120)
         typer.echo(f"wrote {plot}")
 
 
@@ -136,19 +138,3 @@ def _write_data(out: Path, result) -> None:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(header)
             np.savetxt(fh, table, delimiter=",", fmt="%.10e")
-
-
-def _write_plot(path: Path, result) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from railvib.io import save_figure
-    from railvib.plotting.paper import plot_paper_figure
-
-    fig = plot_paper_figure(result)[0].figure
-    try:
-        save_figure(fig, path, dpi=120)
-    finally:
-        plt.close(fig)

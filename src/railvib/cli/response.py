@@ -124,21 +124,6 @@ def response(
         f"  flat {1e3 * flat_length:g} mm: deflection {1e3 * u1.min():.4f} .. {1e3 * u1.max():.4f} mm, "
         f"peak contact force {ds_flat.attrs['peak_contact_force'] / 1e3:.1f} kN, lost contact {ds_flat.attrs['lost_contact']}"
     )
-    if out is not None:
-        from railvib.io import write_dataset
+    from railvib.cli._figures import write_paper_outputs
 
-        write_dataset(result.to_dataset(), out)
-        typer.echo(f"  wrote {out}")
-    if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from railvib.io import save_figure
-        from railvib.plotting.paper import plot_paper_figure
-
-        fig = plot_paper_figure(result)[0].figure
-        save_figure(fig, plot, dpi=130)
-        plt.close(fig)
-        typer.echo(f"  wrote {plot}")
+    write_paper_outputs(result, out, plot)
