@@ -101,11 +101,13 @@ def test_rail_response(track):
 @pytest.fixture(scope="module")
 def passage(track):
     from railvib.irregularity import FreshFlat
-    from railvib.passage import QUANTITIES, Train, simulate_passage
+    from railvib.passage import QUANTITIES, SamplingOptions, Train, simulate_passage
     from railvib.vehicle import get_vehicle_preset
 
     train = Train((get_vehicle_preset("manchester"),), {2: (FreshFlat(0.04, 0.3),)})
-    return simulate_passage(track, train, 80 / 3.6, [5.0, 6.0], quantities=QUANTITIES, output_step=5e-4)
+    return simulate_passage(
+        track, train, 80 / 3.6, [5.0, 6.0], quantities=QUANTITIES, sampling=SamplingOptions(output_step=5e-4)
+    )
 
 
 def test_passage_and_its_truth(passage):
