@@ -352,14 +352,19 @@ def _on_dask(client, sweep, pending, base, layout, report):
 
 
 def _commit(results, store, report, progress, every: float = 1.0) -> None:
-    """Write every finished case; commit the written ones at least every ``every`` seconds (and
-    at the end, also on Ctrl-C); count them; note failures and the workers' peak memory."""
+    """Write every finished case; commit the written ones once ``every`` seconds have passed (or
+    50 times the last commit's duration, so that commits take at most 2 % of the client's
+    time; and at the end, also on Ctrl-C); count them; note failures and the workers' peak memory."""
     n_done = report.already_done
     last = time.monotonic()
+    interval = every
 
     def flush():
-        nonlocal n_done
-        for _ in store.flush():
+        nonlocal n_done, interval
+        t0 = time.monotonic()
+        committed = store.flush()
+        interval = max(every, 50.0 * (time.monotonic() - t0))
+        for _ in committed:
             report.run += 1
             n_done += 1
             if progress is not None:
@@ -377,7 +382,7 @@ def _commit(results, store, report, progress, every: float = 1.0) -> None:
             if result.pid:
                 mem = report.worker_peak_memory
                 mem[result.pid] = max(mem.get(result.pid, 0), result.peak_memory)
-            if time.monotonic() - last >= every:
+            if time.monotonic() - last >= interval:
                 flush()
                 last = time.monotonic()
     finally:

@@ -331,17 +331,11 @@ class SweepStore:
     def write_cases(self, payloads: dict[int, CasePayload]) -> None:
         """Write the signal chunks of the cases ``index -> payload`` now (each chunk file atomically);
         keep their small arrays for :meth:`flush`."""
-        from zarr.core.buffer import default_buffer_prototype
-
-        store, proto = self.group.store, default_buffer_prototype().buffer
-        puts = []
         for index, payload in payloads.items():
             for name, (dims, attrs, key, data) in sorted(payload.signals.items()):
                 self._handle(name, dims, attrs)
-                # a chunk of nothing but padding is not stored (zarr's rule); one a killed run left goes
-                puts.append(store.delete(key) if data is None else store.set(key, proto.from_bytes(data)))
+                _put_chunk(self.path, key, data)
             self._pending[index] = payload.small
-        _gather(puts)
 
     def flush(self) -> list[int]:
         """Write the small arrays of the cases written since the last flush, then commit them.
@@ -409,6 +403,30 @@ class SweepStore:
                 arr = self._array(name, ("case",) + dims, dtype, attrs=attrs)
             self._handles[name] = arr
         return arr
+
+
+def _put_chunk(root: Path, key: str, data: bytes | None) -> None:
+    """Store the chunk ``key`` as a file-system Zarr store lays it out (the file ``root/key``),
+    replaced atomically: written to a ``.partial`` file that is then renamed over it (what
+    zarr's LocalStore does, without its thread hop: this runs for every chunk of every case).
+
+    ``data`` None: a chunk of nothing but padding, not stored (zarr's rule); one a killed run
+    left is removed.
+    """
+    import uuid
+
+    target = root / key
+    if data is None:
+        target.unlink(missing_ok=True)
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f"{target.name}.{uuid.uuid4().hex}.partial")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _write_all(writes) -> None:
