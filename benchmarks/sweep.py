@@ -116,6 +116,8 @@ def _files(path: Path) -> dict:
 
 
 def main():
+    from railvib.datasets.execute import worker_memory
+
     p = argparse.ArgumentParser()
     p.add_argument("--cases", type=int, default=200)
     args = p.parse_args()
@@ -160,7 +162,8 @@ def main():
         print(
             "peak memory per worker:          "
             + "; ".join(f"{w} worker(s): " + ", ".join(f"{m / 2**20:.0f}" for m in peak[w]) + " MiB" for w in (1, 2))
-            + f"   (the loop's process: {rss_a / 2**20:.0f} MiB)"
+            + f"   (the loop's process: {rss_a / 2**20:.0f} MiB; bound from the cost estimate"
+            f" {worker_memory(sweep) / 2**20:.0f} MiB)"
         )
         print(f"store bytes per case:            {size / n / 1024:.1f} KiB ({size / n:.0f} B; file content)")
         load1 = os.getloadavg()
