@@ -3,8 +3,11 @@
 * :mod:`railvib.scenario.track` — ``[track]`` (:class:`TrackConfig`),
 * :mod:`railvib.scenario.vehicle` — a vehicle (:class:`VehicleConfig`),
 * :mod:`railvib.scenario.irregularity` — a wheel irregularity (:class:`IrregularityConfig`),
-* :mod:`railvib.scenario.passage` — the full train-passage scenario (:class:`PassageScenario`,
-  :func:`load_scenario`, :func:`run_scenario`); reference: ``docs/scenario.md``.
+* :mod:`railvib.scenario.passage` — the full train-passage scenario: the entry points
+  (:func:`load_scenario`, :func:`run_scenario`, ...), reference: ``docs/scenario.md``; its three
+  jobs are apart: :mod:`railvib.scenario.schema` (the pydantic tables, :class:`PassageScenario`),
+  :mod:`railvib.scenario.build` (model objects, the checks across tables, the record plan made
+  once and reused by the run) and :mod:`railvib.scenario.errors` (one line naming the key).
 
 Every model forbids unknown keys. Names are imported lazily (pydantic is only loaded when a
 scenario is read).
