@@ -11,7 +11,12 @@ the track, the train or the irregularity:
   pivots on a flat's edges) or ``"radial"`` (the paper's eq. 2);
 * ``contact_filter`` — whether roughness shorter than the contact patch is filtered out
   (:mod:`railvib.irregularity.contact_filter`: the patch-averaged roughness; flats stay exact);
-* ``damping`` — the damping model of the rail response at the sensors.
+* ``damping`` — the damping model of the rail response at the sensors;
+* ``rail`` — the rail beam of the response kernel: ``"auto"`` (the default profile's: a
+  Timoshenko rail when the kernel's band exceeds the track's
+  :meth:`~railvib.track.ContinuousTrack.timoshenko_frequency`, where the Euler and Timoshenko
+  point receptances part by more than 1 dB — 1.63 kHz on mpe2017 — else the track's own),
+  ``"euler"`` (the paper's) or ``"timoshenko"``.
 
 ``"default"`` holds the most faithful physics that railvib validates; ``"paper"`` the paper's
 exact choices, with which the Figure 1–3 commands reproduce the paper. A scenario selects one
@@ -40,6 +45,7 @@ __all__ = ["ModelProfile", "PROFILES", "TRACK_MODELS", "get_profile", "profile_n
 TRACK_MODELS = ("continuous", "2dof")
 _GEOMETRIES = ("envelope", "radial")
 _DAMPINGS = ("causal", "hysteretic", "viscous")  # railvib.track.damping.DAMPING_MODELS (same layer)
+_RAILS = ("auto", "euler", "timoshenko")  # railvib.track.continuous.RAIL_CHOICES (same layer)
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,8 @@ class ModelProfile:
         Band of the 2-DOF fit [Hz] (``track_model="2dof"``).
     rational_fmin, rational_fmax : float
         Band of the rational fit of the continuous track [Hz] (``track_model="continuous"``).
+    rail : {"auto", "euler", "timoshenko"}
+        Rail beam of the response kernel (:meth:`railvib.track.ContinuousTrack.rail_for_band`).
     """
 
     name: str
@@ -73,11 +81,13 @@ class ModelProfile:
     fit_fmax: float = 500.0
     rational_fmin: float = 1.0
     rational_fmax: float = 5000.0
+    rail: str = "auto"
 
     def __post_init__(self) -> None:
         check_choice("profile.track_model", self.track_model, TRACK_MODELS)
         check_choice("profile.contact_geometry", self.contact_geometry, _GEOMETRIES)
         check_choice("profile.damping", self.damping, _DAMPINGS)
+        check_choice("profile.rail", self.rail, _RAILS)
         if not isinstance(self.contact_filter, bool):
             raise RailvibInputError("profile.contact_filter", self.contact_filter, "true or false")
         for key in ("fit_fmin", "fit_fmax", "rational_fmin", "rational_fmax"):
@@ -109,6 +119,7 @@ PROFILES: dict[str, ModelProfile] = {
         damping="hysteretic",
         fit_fmin=10.0,
         fit_fmax=500.0,
+        rail="euler",
     ),
 }
 

@@ -123,3 +123,78 @@ def test_web_shear_strain_of_60E1():
     assert g[0, 0] == pytest.approx(V[0, 0] * s.first_moment / (s.second_moment * s.web_thickness * s.shear_modulus))
     # order of magnitude: 50 kN of shear gives a few hundred microstrain in a 16.5 mm web
     assert 2e-4 < 5e4 * s.shear_strain_per_force < 4e-4
+
+
+def _timoshenko_fields_by_quadrature(track, f, x):
+    """Upward w, sagging M and shear V of a Timoshenko rail under a unit downward force, from the
+    Fourier-transformed beam equations solved as a 2 x 2 system per wavenumber (an independent
+    solution: no wavenumbers, no residues), M = EI ψ', V = −κGA (w' − ψ)."""
+    om2 = (2 * np.pi * f) ** 2
+    kp = track.pad_stiffness * (1 + 1j * track.pad_loss_factor)
+    kb = track.ballast_stiffness * (1 + 1j * track.ballast_loss_factor)
+    K = kp * (kb - track.sleeper_mass * om2) / (kp + kb - track.sleeper_mass * om2)
+    ei, s, mr, ri = track.bending_stiffness, track.shear_stiffness, track.rail_mass, track.rotary_inertia
+
+    def fields(k):
+        a = np.array([[s * k**2 + K - mr * om2, 1j * k * s], [-1j * k * s, ei * k**2 + s - ri * om2]])
+        w, psi = np.linalg.solve(a, np.array([-1.0, 0.0]))
+        return w, ei * 1j * k * psi, -s * (1j * k * w - psi)
+
+    # values are ~1e-10: absolute tolerances off; the lightly damped propagating wave makes a
+    # sharp peak near k = Re k_p: break points around it
+    kw = track.wavenumbers(f, "hysteretic")
+    kr, ki = np.abs(kw.real).max(), kw.imag[np.argmax(np.abs(kw.real))]
+    points = [p for p in (kr + m * ki for m in (-20, -5, -1, 0, 1, 5, 20)) if 0.0 < p < 1000.0]
+    trig = {"cos": np.cos, "sin": np.sin}
+
+    def integral(which, weight):
+        parts = []
+        for part in (np.real, np.imag):
+            near = integrate.quad(
+                lambda k: part(fields(k)[which]) * trig[weight](k * x),
+                0.0,
+                1000.0,
+                points=points,
+                limit=2000,
+                epsabs=0.0,
+                epsrel=1e-10,
+            )[0]
+            far = integrate.quad(
+                lambda k: part(fields(k)[which]),
+                1000.0,
+                np.inf,
+                weight=weight,
+                wvar=x,
+                limlst=500,
+                maxp1=500,
+                epsabs=1e-16,
+            )[0]
+            parts.append((near + far) / np.pi)
+        return parts[0] + 1j * parts[1]
+
+    # w and M are even in k (cosine transforms), V is odd (i × the sine transform)
+    return integral(0, "cos"), integral(1, "cos"), 1j * integral(2, "sin")
+
+
+@pytest.mark.parametrize("f", [150.0, 1500.0, 4000.0])
+def test_timoshenko_displacement_moment_and_shear_against_the_beam_equations(f):
+    track = TRACK.with_rail("timoshenko")
+    x = 0.9
+    w_ref, m_ref, v_ref = _timoshenko_fields_by_quadrature(track, f, x)
+    got = {
+        q: transfer_grid(track, q, np.array([f]), np.array([x]), "hysteretic")[0, 0]
+        for q in ("rail_displacement", "rail_bending_moment", "rail_shear_force")
+    }
+    assert got["rail_displacement"] == pytest.approx(w_ref, rel=1e-5)
+    assert got["rail_bending_moment"] == pytest.approx(m_ref, rel=1e-5)
+    assert got["rail_shear_force"] == pytest.approx(v_ref, rel=1e-5)
+    # and the Timoshenko moment is not the Euler one there (the test can tell them apart)
+    if f > 1000.0:
+        m_euler = transfer_grid(TRACK, "rail_bending_moment", np.array([f]), np.array([x]), "hysteretic")[0, 0]
+        assert abs(m_euler - m_ref) > 0.05 * abs(m_ref)
+
+
+def test_timoshenko_shear_jumps_by_the_force():
+    track = TRACK.with_rail("timoshenko")
+    V = transfer_grid(track, "rail_shear_force", np.array([0.0, 300.0, 3000.0]), np.array([-1e-9, 1e-9]))
+    np.testing.assert_allclose(V[0] - V[1], 1.0, rtol=1e-6)

@@ -132,3 +132,36 @@ def test_bad_rail_and_missing_section():
         ContinuousTrack(**{**kw, "rail": "bernoulli"})
     with pytest.raises(RailvibInputError, match="track.shear_stiffness"):
         ContinuousTrack(**{**kw, "rail": "timoshenko", "shear_stiffness": 0.0})
+
+
+@pytest.mark.parametrize("name", ["mpe2017", "thompson2009"])
+def test_timoshenko_frequency_is_where_the_receptances_part_by_1_db(name):
+    track = get_track_preset(name)
+    f_t = track.timoshenko_frequency()
+    assert 1000.0 < f_t < 2000.0  # the kHz range where shear and rotary inertia start to count
+
+    def difference(f):
+        f = np.atleast_1d(f)
+        a_e = np.abs(track.receptance(f, 0.0, "causal"))
+        a_t = np.abs(track.with_rail("timoshenko").receptance(f, 0.0, "causal"))
+        return np.abs(20 * np.log10(a_t / a_e))
+
+    assert difference(f_t)[0] == pytest.approx(1.0, abs=2e-3)
+    assert np.all(difference(np.geomspace(1.01 * f_t, 20_000.0, 500)) > 1.0)
+    # between the rail-on-pads resonance and f_T the Euler rail is within the margin
+    assert np.all(difference(np.geomspace(1.3 * track.cut_on_frequencies()[1], 0.99 * f_t, 200)) <= 1.0)
+
+
+def test_the_band_decides_the_rail_of_the_default_profile_not_of_the_paper():
+    from railvib.profiles import get_profile
+
+    track = get_track_preset("mpe2017")
+    f_t = track.timoshenko_frequency()
+    default, paper = get_profile("default"), get_profile("paper")
+    assert track.rail_for_band(default.rail, 0.9 * f_t).rail == "euler"
+    assert track.rail_for_band(default.rail, 5000.0).rail == "timoshenko"
+    assert track.rail_for_band(paper.rail, 5000.0).rail == "euler"
+    # a track without the section constants cannot be a Timoshenko rail: it stays as it is
+    bare = dataclasses.replace(track, shear_stiffness=0.0, rotary_inertia=0.0)
+    assert bare.timoshenko_frequency() == np.inf
+    assert bare.rail_for_band("auto", 5000.0).rail == "euler"

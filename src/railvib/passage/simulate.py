@@ -141,7 +141,8 @@ class PassageModel:
     integrate : tuple of bool
         Per wheel, whether its interaction is integrated.
     kernel : dict
-        The response kernel's ``damping``, ``band_limit``, ``max_frequency`` (those set).
+        The response kernel's ``damping``, ``band_limit``, ``max_frequency`` (those set) and the
+        profile's ``rail``.
     fit_seconds : float or None
         Time spent fitting the interaction track [s] (None when given or not needed).
     """
@@ -308,7 +309,12 @@ def resolve_model(
         track2dof = interaction_track(inputs.track, prof)[0]
         fit_seconds = _time.perf_counter() - t
     damping = prof.damping if model.damping is None and explicit else model.damping  # the profile decides it too
-    given = {"damping": damping, "band_limit": response.band_limit, "max_frequency": response.max_frequency}
+    given = {
+        "damping": damping,
+        "band_limit": response.band_limit,
+        "max_frequency": response.max_frequency,
+        "rail": prof.rail,  # the profile's rail rule (railvib.track.ContinuousTrack.rail_for_band)
+    }
     kernel = {k: v for k, v in given.items() if v is not None}
     return PassageModel(prof, track2dof, geometry, bool(contact_filter), integrate, kernel, fit_seconds)
 

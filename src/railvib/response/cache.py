@@ -189,10 +189,11 @@ class KernelCache:
 
     def entries(self) -> list[dict]:
         """Entries, most recently used first: key, path, size [bytes], last use [s since epoch], meta."""
-        out = []
+        out: list[dict] = []
         if not self.directory.is_dir():
             return out
         for path in self.directory.glob("*.npz"):
+            stat: os.stat_result | None
             try:
                 stat = path.stat()
                 with np.load(path, allow_pickle=False) as data:

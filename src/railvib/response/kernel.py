@@ -91,6 +91,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -100,6 +101,9 @@ from railvib.response.receptance import (
     default_reference_frequency,
     normalize_damping,
 )
+
+if TYPE_CHECKING:
+    from railvib.track import ContinuousTrack
 
 __all__ = ["TrackKernel", "track_kernel", "QUANTITIES", "BAND_LIMITS", "butterworth"]
 
@@ -246,7 +250,7 @@ class TrackKernel:
         Delay [s] of the linear-phase band limit (its phase is ``−2π f group_delay``); 0 otherwise.
     """
 
-    track: object
+    track: ContinuousTrack
     sample_rate: float
     damping: str
     reference_frequency: float | None
@@ -263,7 +267,7 @@ class TrackKernel:
     tail_spatial: np.ndarray | None = field(repr=False)
     tail_time_constant: float = 0.0
     tail_extent: float = 0.0
-    singular_values: np.ndarray = field(default=None, repr=False)
+    singular_values: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     approximation_error: dict = field(default_factory=dict)
     truncation_error: dict = field(default_factory=dict)
     band_limit: str = "zero_phase"
@@ -358,6 +362,7 @@ class TrackKernel:
         """Plain-number summary (for Dataset attrs and reports)."""
         return {
             "kernel_damping": self.damping,
+            "kernel_rail": self.track.rail,
             "kernel_sample_rate": self.sample_rate,
             "kernel_band_limit": self.band_limit,
             "kernel_max_frequency": self.max_frequency,
@@ -416,7 +421,7 @@ def _round(value):
 class _Spec:
     """The resolved, canonical inputs of one kernel (hashable: the in-process cache key)."""
 
-    track: object
+    track: ContinuousTrack
     sample_rate: float
     damping: str
     reference_frequency: float | None
@@ -694,6 +699,19 @@ def _lag_taper(n_neg_in, n_pos_in):
     return n_neg, n_pos, taper
 
 
+def _shortest_wavenumber(spec: _Spec, f_max: float) -> float:
+    """Largest ``|k|`` [rad/m] of the rail's free waves (:meth:`ContinuousTrack.wavenumbers`,
+    both branches, the track's own rail model and damping) up to ``f_max`` [Hz].
+
+    It sets the kernel's x-grid: ``e^{ik|x|}`` varies over ``1/|k|``. A Timoshenko rail's
+    bending wave is shorter than the Euler beam's ``(m_r ω²/EI)^{1/4}`` at the same frequency
+    (shear makes the beam softer: 21 against 12 rad/m at 7.5 kHz on mpe2017).
+    """
+    f = np.linspace(0.0, f_max, 257)[1:]
+    k = spec.track.wavenumbers(f, spec.damping, spec.reference_frequency)
+    return float(np.abs(k).max())
+
+
 def _build_kernel(spec: _Spec, keep_table: bool = False) -> TrackKernel:
     """Build a kernel (no cache); ``keep_table`` also keeps the full float32 tables.
 
@@ -729,11 +747,11 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
 
     n_rows = min(n_period, 2 * ((sfft.next_fast_len(3 * n_l, real=True) + 1) // 2))
 
-    # fine grid: resolve the shortest bending wave in the band for 4-point interpolation
+    # fine grid: resolve the shortest wave of the rail model in the band for 4-point interpolation
     # (causal: up to 4 corners, where |W| = 1/256; beyond it the kernel is negligible)
     f_stop = spec.stop_frequency
     f_grid = min(f_stop, 4.0 * _CAUSAL_CORNER * spec.max_frequency) if spec.band_limit == "causal" else f_stop
-    k_grid = (track.rail_mass * (2 * np.pi * f_grid) ** 2 / track.bending_stiffness) ** 0.25
+    k_grid = _shortest_wavenumber(spec, f_grid)
     dx = min(0.14 / k_grid, 0.07)
     # medium grid of step (3): about two points per 1/k of the shortest wave, on which the spatial
     # factors are computed exactly, then interpolated to the fine grid
@@ -800,7 +818,9 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
         # float32 products: rounding ~1e-7 of the kernel, far below any tolerance allowed
         coef32, proj32 = coef.astype(np.float32), (coef.T @ gram_inv).astype(np.float32)
         a_exact = np.empty((exact_idx.size, rank))
-        tables = {q: np.empty((xf.size, n_l), dtype=np.float32) for q in QUANTITIES} if keep_table else None
+        tables: dict[str, np.ndarray] = (
+            {q: np.empty((xf.size, n_l), dtype=np.float32) for q in QUANTITIES} if keep_table else {}
+        )
         removed = dict.fromkeys(QUANTITIES, 0.0)
         totals = dict.fromkeys(QUANTITIES, 0.0)
         acausal = dict.fromkeys(QUANTITIES, 0.0)
@@ -941,7 +961,7 @@ def _disk_meta(spec: _Spec, fields: dict) -> dict:
 
 
 #: What the last :func:`track_kernel` call did: ``"memory"``, ``"disk"`` or ``"built"``.
-last_kernel_source = {"source": None}
+last_kernel_source: dict[str, str | None] = {"source": None}
 
 
 @functools.lru_cache(maxsize=4)

@@ -309,6 +309,7 @@ def rail_response(
     sample_rate: float | None = None,
     method: str = "fast",
     band_limit: str | None = None,
+    rail: str = "auto",
 ):
     """Vertical rail response at fixed sensors under moving loads (paper §5, Figure 3).
 
@@ -360,6 +361,13 @@ def rail_response(
     band_limit : {"zero_phase", "causal"}, optional
         Form of the kernel's band limit (see :func:`~railvib.response.track_kernel`); default
         ``"causal"`` for causal and viscous, ``"zero_phase"`` for hysteretic damping.
+    rail : {"auto", "euler", "timoshenko"}
+        Rail beam of the kernel (:meth:`~railvib.track.ContinuousTrack.rail_for_band`):
+        ``"auto"`` (default, the default profile's rule) uses a Timoshenko rail when the band
+        exceeds the track's :meth:`~railvib.track.ContinuousTrack.timoshenko_frequency`
+        (1.63 kHz on mpe2017) and the track has κGA and ρI; ``"euler"`` is the paper's rail.
+        Not used with ``kernel`` (the kernel's track decides). The rail used is the attribute
+        ``kernel_rail``.
 
     Returns
     -------
@@ -394,10 +402,14 @@ def rail_response(
                 raise RailvibInputError("sample_rate", sample_rate, "high enough for two output samples")
     fs = 1.0 / step
     if kernel is None:
+        from railvib.response.kernel import resolve_band
+
+        damping = normalize_damping(damping)
+        track = track.rail_for_band(rail, resolve_band(fs, damping, max_frequency, band_limit)[1])
         kernel = track_kernel(
             track,
             fs,
-            normalize_damping(damping),
+            damping,
             reference_frequency=reference_frequency,
             max_frequency=max_frequency,
             tolerance=tolerance,

@@ -12,6 +12,7 @@ upward-positive displacements the rail moves ``u = −α·F`` under a contact fo
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -19,7 +20,7 @@ import numpy as np
 from railvib._validation import RailvibInputError, check_choice, check_nonnegative, check_positive
 from railvib.track.damping import check_damping, layer_stiffness
 
-__all__ = ["ContinuousTrack", "RAIL_MODELS"]
+__all__ = ["ContinuousTrack", "RAIL_MODELS", "RAIL_CHOICES", "TIMOSHENKO_DB"]
 
 _SECTION = ("shear_stiffness", "rotary_inertia")
 
@@ -38,6 +39,10 @@ _UNITS = {
 
 #: Rail beam models: Euler–Bernoulli (the paper's) or Timoshenko (shear and rotary inertia).
 RAIL_MODELS = ("euler", "timoshenko")
+#: Rail choices of a model profile: a beam model, or ``"auto"`` (:meth:`ContinuousTrack.rail_for_band`).
+RAIL_CHOICES = ("auto", *RAIL_MODELS)
+#: Margin [dB] between the Euler and Timoshenko point receptances above which the band needs the Timoshenko rail.
+TIMOSHENKO_DB = 1.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +121,63 @@ class ContinuousTrack:
     def with_rail(self, rail: str) -> ContinuousTrack:
         """The same track with the rail modelled as ``"euler"`` or ``"timoshenko"``."""
         return replace(self, rail=check_choice("rail", rail, RAIL_MODELS))
+
+    @property
+    def has_shear_constants(self) -> bool:
+        """Whether the shear stiffness κGA and rotary inertia ρI a Timoshenko rail needs are given."""
+        return self.shear_stiffness > 0.0 and self.rotary_inertia > 0.0
+
+    def timoshenko_frequency(self, difference_db: float = TIMOSHENKO_DB, damping: str = "causal") -> float:
+        """Frequency [Hz] above which the Euler and Timoshenko point receptances differ by more than a margin.
+
+        The lowest frequency ``f_T`` such that ``|20 log10 |α_T(0, f) / α_E(0, f)||`` exceeds
+        ``difference_db`` at every frequency from ``f_T`` up to 20 kHz (a log grid of 4000
+        points, the crossing interpolated in log f), with this track's supports and the given
+        damping. Below it the Euler–Bernoulli rail is within the margin (a narrow excursion
+        near the sleeper anti-resonance can touch it: 1.04 dB at 300 Hz on mpe2017); above
+        it, shear deformation and rotary inertia soften the rail more and more (4.9 dB at
+        5 kHz on mpe2017). ``inf`` for a track without κGA and ρI (:attr:`has_shear_constants`).
+
+        Parameters
+        ----------
+        difference_db : float
+            Margin [dB]; 1 dB by default (:data:`TIMOSHENKO_DB`).
+        damping : {"causal", "hysteretic", "viscous"}
+            Damping model of pad and ballast (:meth:`foundation_stiffness`).
+
+        Returns
+        -------
+        float
+            ``f_T`` [Hz]: 1.63 kHz for mpe2017, 1.23 kHz for thompson2009 (causal damping).
+
+        References
+        ----------
+        .. [1] D. J. Thompson, *Railway Noise and Vibration*, Elsevier, 2009, §3.3 (the
+           Timoshenko beam departs from the Euler beam in the kHz range).
+        """
+        return _timoshenko_frequency(replace(self, rail="euler"), float(difference_db), check_damping(damping))
+
+    def rail_for_band(self, rail: str, max_frequency: float) -> ContinuousTrack:
+        """The track with the rail model a band needs: ``rail = "auto"`` (the default profile's rule).
+
+        ``"auto"``: a Timoshenko rail when ``max_frequency`` exceeds :meth:`timoshenko_frequency`
+        and the track has the section constants (:attr:`has_shear_constants`), else the track as it is
+        (a track given with a Timoshenko rail keeps it). ``"euler"`` or ``"timoshenko"``: that
+        rail, whatever the band.
+
+        Parameters
+        ----------
+        rail : {"auto", "euler", "timoshenko"}
+            Rail model choice (:data:`RAIL_CHOICES`).
+        max_frequency : float
+            Top of the band the track is used over [Hz].
+        """
+        rail = check_choice("rail", rail, RAIL_CHOICES)
+        if rail != "auto":
+            return self.with_rail(rail)
+        if self.rail == "euler" and self.has_shear_constants and max_frequency > self.timoshenko_frequency():
+            return self.with_rail("timoshenko")
+        return self
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -282,7 +344,7 @@ class ContinuousTrack:
            (Timoshenko beam on a continuous support).
         """
         f = np.asarray(f, dtype=float)
-        k = self._dispersion(np.abs(f), damping, reference_frequency)[0]
+        k = self.wave_residues(np.abs(f), damping, reference_frequency)[0]
         return np.where((f < 0)[..., None], np.conj(k), k)
 
     def _lambda(self, f, damping="hysteretic", reference_frequency=None) -> np.ndarray:
@@ -291,8 +353,11 @@ class ContinuousTrack:
         K = self.foundation_stiffness(f, damping, reference_frequency)
         return np.asarray((self.rail_mass * omega2 - K) / self.bending_stiffness, dtype=complex)
 
-    def _dispersion(self, f, damping="hysteretic", reference_frequency=None):
-        """Wavenumbers ``k_n`` (``f.shape + (2,)``, f ≥ 0) and residue weights ``c_n`` [m/N·m].
+    def wave_residues(self, f, damping="hysteretic", reference_frequency=None):
+        """Wavenumbers ``k_n`` [rad/m] (``f.shape + (2,)``, f ≥ 0) and residue weights ``c_n`` [m/N·m].
+
+        Every rail quantity of a point force is a residue sum over these two waves
+        (:meth:`receptance`, :meth:`section_transfers`, :mod:`railvib.track.quantities`).
 
         The receptance is ``α(x) = i Σ_n c_n exp(i k_n |x|)``: the residues of the wavenumber
         integral ``(1/2π) ∫ G(k) e^{ikx} dk`` at the two poles with ``Im k ≥ 0``.
@@ -330,6 +395,46 @@ class ContinuousTrack:
         dq = q - q[..., ::-1]
         weight = (ei * q + s - rho_i * w2[..., None]) / (2.0 * s * ei * k * dq)
         return k, weight
+
+    def section_transfers(self, k, f) -> tuple[np.ndarray, np.ndarray]:
+        """Bending moment and shear force of a rail wave per unit displacement, ``(T_M, T_V)``.
+
+        For a wave ``α̂(k)`` of the rail displacement in the force direction, the sagging
+        moment is ``M̂ = T_M α̂`` [N m/m] and the shear force ``V̂ = T_V α̂`` [N/m], with
+        ``V = dM/dx`` in the static limit. Euler–Bernoulli rail: ``T_M = EI k²``,
+        ``T_V = i EI k³``. Timoshenko rail: the section rotates by
+        ``ψ̂ = ik κGA α̂ / D`` with ``D = EI k² + κGA − ρIω²``, so ``M = EI ψ'`` and the shear
+        force ``κGA (w' − ψ)`` give ``T_M = EI k² κGA / D`` and
+        ``T_V = ik κGA (EI k² − ρIω²) / D`` (both tend to the Euler values as κGA → ∞).
+
+        Parameters
+        ----------
+        k : array_like
+            Wavenumbers [rad/m] (:meth:`wave_residues`), shape ``f.shape + (2,)``.
+        f : array_like
+            Frequency [Hz], ≥ 0.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``T_M`` [N] and ``T_V`` [N/m], the shape of ``k``.
+
+        References
+        ----------
+        .. [1] D. J. Thompson, *Railway Noise and Vibration*, Elsevier, 2009, §3.3 (Timoshenko
+           beam: the equations of shear deformation and rotary inertia).
+        .. [2] S. P. Timoshenko, "On the correction for shear of the differential equation for
+           transverse vibrations of prismatic bars", *Phil. Mag.* 41 (1921) 744–746.
+        """
+        k = np.asarray(k, dtype=complex)
+        ei = self.bending_stiffness
+        if self.rail == "euler":
+            return ei * k**2, 1j * ei * k**3
+        s = self.shear_stiffness
+        rho_w2 = self.rotary_inertia * (2.0 * np.pi * np.asarray(f, dtype=float)) ** 2
+        rho_w2 = rho_w2[..., None] if k.ndim > np.ndim(rho_w2) else rho_w2
+        d = ei * k**2 + s - rho_w2
+        return ei * k**2 * s / d, 1j * k * s * (ei * k**2 - rho_w2) / d
 
     def receptance(self, f, x=0.0, damping: str = "hysteretic", reference_frequency: float | None = None) -> np.ndarray:
         """Vertical point (x = 0) and cross receptance of the rail [m/N].
@@ -372,7 +477,7 @@ class ContinuousTrack:
             raise RailvibInputError("f", f, "finite frequencies [Hz]")
         if not np.all(np.isfinite(x)):
             raise RailvibInputError("x", x, "finite distances [m]")
-        k, weight = self._dispersion(np.abs(f), damping, reference_frequency)
+        k, weight = self.wave_residues(np.abs(f), damping, reference_frequency)
         alpha = 1j * np.sum(weight * np.exp(1j * k * np.abs(x)[..., None]), axis=-1)
         return np.where(f < 0, np.conj(alpha), alpha)
 
@@ -523,3 +628,23 @@ class ContinuousTrack:
     def units() -> dict[str, str]:
         """Units of each parameter."""
         return dict(_UNITS)
+
+
+@functools.lru_cache(maxsize=32)
+def _timoshenko_frequency(euler: ContinuousTrack, difference_db: float, damping: str) -> float:
+    """:meth:`ContinuousTrack.timoshenko_frequency` of the track ``euler`` (its Euler version)."""
+    if not euler.has_shear_constants:
+        return float("inf")
+    f = np.geomspace(10.0, 20_000.0, 4000)
+    a_e = np.abs(euler.receptance(f, 0.0, damping))
+    a_t = np.abs(euler.with_rail("timoshenko").receptance(f, 0.0, damping))
+    excess = np.abs(20.0 * np.log10(a_t / a_e)) - difference_db
+    within = np.flatnonzero(excess <= 0.0)
+    if within.size == 0:
+        return float(f[0])
+    i = int(within.max())
+    if i == f.size - 1:
+        return float("inf")
+    # linear crossing of the margin in log f between grid points i and i + 1
+    u = excess[i] / (excess[i] - excess[i + 1])
+    return float(np.exp(np.log(f[i]) + u * (np.log(f[i + 1]) - np.log(f[i]))))

@@ -16,6 +16,12 @@ sum along x gives every other rail quantity in closed form, with upward displace
 * the sleeper layer: force balance of the sleeper mass between pad and ballast gives
   ``w_s = k_p* / (k_p* + k_b* − m_s ω²) · w``.
 
+These are the Euler–Bernoulli forms. The quantities are computed from the track's own waves
+and residues (:meth:`~railvib.track.ContinuousTrack.wave_residues`) and its section transfers
+(:meth:`~railvib.track.ContinuousTrack.section_transfers`), so a Timoshenko rail gets its own
+moment ``EI ψ'`` and shear force ``κGA (w' − ψ)`` (ψ the section's rotation), one definition of
+each wave formula.
+
 Statically (ω = 0, no damping) these are Hetényi's Winkler-beam results,
 ``M = e^{−βx}(cos βx − sin βx)/(4β)`` and ``V = ∓ e^{−βx} cos(βx)/2`` with
 ``β⁴ = K/(4 EI)`` (tests).
@@ -168,30 +174,25 @@ def transfer_grid(
     if np.any(f < 0) or not np.all(np.isfinite(f)) or not np.all(np.isfinite(x)):
         raise RailvibInputError("f", f, "finite frequencies >= 0 [Hz] (and finite x [m])")
     f_eval = np.where(f == 0.0, 1e-12, f) if zero_frequency == "limit" else f
-    omega2 = (2.0 * np.pi * f_eval) ** 2
-    kp, kb = track.layer_stiffnesses(f_eval, damping, reference_frequency)  # railvib.track.damping
-    lower = kb - track.sleeper_mass * omega2
-    lam = (track.rail_mass * omega2 - kp * lower / (kp + lower)) / track.bending_stiffness
-    lam = np.asarray(lam, dtype=complex)
-    # the two roots of k⁴ = λ with Im k >= 0 (Im λ <= 0 for passive damping): i·r and −r
-    phi = -np.arctan2(np.maximum(-lam.imag, 0.0), lam.real)
-    r = np.abs(lam) ** 0.25 * np.exp(0.25j * phi)
-    k = np.stack([1j * r, -r], axis=-1)  # (nf, 2)
-    ax = np.abs(x)[:, None, None]
-    wave = np.exp(1j * k[None, :, :] * ax)  # (nx, nf, 2)
-    ei = track.bending_stiffness
+    # the track's own waves and residues (Euler or Timoshenko rail): α(x) = i Σ c_n e^{i k_n |x|}
+    k, c = track.wave_residues(f_eval, damping, reference_frequency)  # (nf, 2)
+    wave = c[None, :, :] * np.exp(1j * k[None, :, :] * np.abs(x)[:, None, None])  # (nx, nf, 2)
     if kind in ("displacement", "sleeper"):
-        out = -1j / (4.0 * ei * lam)[None, :] * np.einsum("xfn,fn->xf", wave, k)  # w = −α
+        out = -1j * wave.sum(axis=-1)  # w = −α
         if kind == "sleeper":
+            kp, kb = track.layer_stiffnesses(f_eval, damping, reference_frequency)  # railvib.track.damping
+            lower = kb - track.sleeper_mass * (2.0 * np.pi * f_eval) ** 2
             out = out * (kp / (kp + lower))[None, :]
-    elif kind in ("moment", "foot_strain"):
-        out = 1j / (4.0 * lam)[None, :] * np.einsum("xfn,fn->xf", wave, k**3)
-        if kind == "foot_strain":
-            out = out * ((section or get_rail_section(track.rail_section)).foot_distance / ei)
-    else:  # shear force and the web's shear strain
-        out = -np.sign(x)[:, None] / 4.0 * wave.sum(axis=-1)
-        if kind == "shear_strain":
-            out = out * (section or get_rail_section(track.rail_section)).shear_strain_per_force
+    else:
+        t_moment, t_shear = track.section_transfers(k, f_eval)
+        if kind in ("moment", "foot_strain"):
+            out = 1j * np.einsum("xfn,fn->xf", wave, t_moment)
+            if kind == "foot_strain":
+                out = out * ((section or get_rail_section(track.rail_section)).foot_distance / track.bending_stiffness)
+        else:  # shear force (odd in x) and the web's shear strain
+            out = 1j * np.sign(x)[:, None] * np.einsum("xfn,fn->xf", wave, t_shear)
+            if kind == "shear_strain":
+                out = out * (section or get_rail_section(track.rail_section)).shear_strain_per_force
     if order:
         out = out * ((2j * np.pi * f)[None, :] ** order)
     return out
