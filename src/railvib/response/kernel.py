@@ -735,7 +735,7 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
     the fine grid, the reconstruction error measured on exact rows in between. Only blocks of
     rows, the subset and the factors are ever held.
     """
-    fs, tol, track = spec.sample_rate, spec.tolerance, spec.track
+    fs, tol = spec.sample_rate, spec.tolerance
     n_period, n_neg_in, n_pos_in, x_extent, trunc = _survey(spec)
     if spec.damping == "hysteretic":
         # a symmetric window: the odd analytic tail the kernel adds back then sums to zero over it
