@@ -549,15 +549,16 @@ def resolve_band(
     return band_limit, f_pass
 
 
-def _rows(spec: _Spec, n_period: int, x, *, chunk: int | None = None):
+def _rows(spec: _Spec, n_period: int, x, work=None, *, chunk: int | None = None):
     """Kernel rows h_q(x, lag) on a periodic lag grid of ``n_period``, in blocks of distances.
 
     Yields ``(slice, {q: (n, n_period) array}, removed)``; lags ``0 … n_period/2 − 1`` are
     causal, the rest negative. ``removed[q]`` is, per row, the absolute sum the causal band
     limits set to zero at negative lags (the residue of the band limit, see the module notes).
+    With ``work``, yields ``work(slice, rows, removed)`` instead: the blocks and their work run
+    on :data:`_WORKERS` threads (numpy, FFT and BLAS release the GIL), in order, each block
+    computed whole by one thread, so the bits do not depend on the threads.
     """
-    import scipy.fft as sfft
-
     fs = spec.sample_rate
     f = np.fft.rfftfreq(n_period, 1.0 / fs)
     fk = f[f <= spec.stop_frequency]
@@ -569,7 +570,10 @@ def _rows(spec: _Spec, n_period: int, x, *, chunk: int | None = None):
     exact_causal = spec.band_limit == "linear_phase" or (spec.band_limit == "causal" and _is_causal(spec.damping))
     if chunk is None:
         chunk = max(1, int(_BLOCK_BYTES // (n_period * 8 * (len(QUANTITIES) + 2))))
-    for lo in range(0, x.size, chunk):
+
+    def block(lo):
+        import scipy.fft as sfft
+
         sl = slice(lo, min(lo + chunk, x.size))
         alpha = receptance_grid(spec.track, fk, x[sl], spec.damping, spec.reference_frequency, zero_frequency="limit")
         # DC bin: α(x, 0+) is complex for hysteretic damping; its mean with α(x, 0−) is the real part.
@@ -581,7 +585,7 @@ def _rows(spec: _Spec, n_period: int, x, *, chunk: int | None = None):
         rows, removed = {}, {}
         for q in QUANTITIES:
             # irfft pads the bins above f_stop with zeros itself
-            h = sfft.irfft(_TRANSFER[q](omega, alpha), n=n_period, axis=1, workers=_WORKERS)
+            h = sfft.irfft(_TRANSFER[q](omega, alpha), n=n_period, axis=1, workers=1)
             h *= fs
             if delay:
                 h = np.roll(h, delay, axis=1)
@@ -590,7 +594,51 @@ def _rows(spec: _Spec, n_period: int, x, *, chunk: int | None = None):
                 removed[q] = np.abs(h[:, half:]).sum(axis=1)
                 h[:, half:] = 0.0
             rows[q] = h
-        yield sl, rows, removed
+        del alpha
+        return (sl, rows, removed) if work is None else work(sl, rows, removed)
+
+    yield from _in_order(block, range(0, x.size, chunk))
+
+
+def _in_order(fn, items):
+    """``fn(item)`` for each item, computed on :data:`_WORKERS` threads, yielded in order.
+
+    At most ``2 × _WORKERS`` results wait at once (the memory of as many blocks).
+    """
+    from collections import deque
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(_WORKERS) as pool:
+        pending: deque = deque()
+        for item in items:
+            pending.append(pool.submit(fn, item))
+            if len(pending) >= 2 * _WORKERS:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+
+
+def _product(a, b):
+    """``a @ b`` with the columns of ``b`` split between :data:`_WORKERS` threads of one-thread BLAS.
+
+    Each column block is one product of fixed shape, so the bits do not depend on the machine.
+    """
+    n = b.shape[1]
+    edges = np.linspace(0, n, _WORKERS + 1).astype(int)
+    out = np.empty((a.shape[0], n), dtype=np.result_type(a, b))
+
+    def part(i):
+        out[:, edges[i] : edges[i + 1]] = a @ b[:, edges[i] : edges[i + 1]]
+
+    list(_in_order(part, range(_WORKERS)))
+    return out
+
+
+def _gram(a):
+    """``a @ a.T`` as a sum over :data:`_WORKERS` fixed column blocks of ``a``, one thread each."""
+    edges = np.linspace(0, a.shape[1], _WORKERS + 1).astype(int)
+    parts = list(_in_order(lambda i: a[:, edges[i] : edges[i + 1]] @ a[:, edges[i] : edges[i + 1]].T, range(_WORKERS)))
+    return functools.reduce(np.add, parts)
 
 
 def _tail_amplitude(spec, x):
@@ -657,11 +705,15 @@ def _survey(spec):
     while True:
         x_norm = {q: np.zeros(xc.size) for q in QUANTITIES}
         lag_norm = {q: np.zeros(n_period) for q in QUANTITIES}
-        for sl, rows, _ in _rows(spec, n_period, xc):
-            for q, h in rows.items():
-                a = np.abs(h)
-                x_norm[q][sl] = a.sum(axis=1)
-                lag_norm[q] += a.sum(axis=0)
+
+        def sums(sl, rows, _removed):
+            absolute = {q: np.abs(h) for q, h in rows.items()}
+            return sl, {q: a.sum(axis=1) for q, a in absolute.items()}, {q: a.sum(axis=0) for q, a in absolute.items()}
+
+        for sl, per_x, per_lag in _rows(spec, n_period, xc, sums):
+            for q in QUANTITIES:
+                x_norm[q][sl] = per_x[q]
+                lag_norm[q] += per_lag[q]
         n_neg, n_pos, trunc = _lag_window(lag_norm, spec.tolerance)
         if n_neg + n_pos < n_period // 2:
             break
@@ -745,7 +797,8 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
     # The rows need a period only long enough that the kernel beyond the window does not wrap into it.
     import scipy.fft as sfft
 
-    n_rows = min(n_period, 2 * ((sfft.next_fast_len(3 * n_l, real=True) + 1) // 2))
+    # (the window holds all but tolerance/2 of it; what lies beyond twice the window is far below)
+    n_rows = min(n_period, 2 * ((sfft.next_fast_len(2 * n_l, real=True) + 1) // 2))
 
     # fine grid: resolve the shortest wave of the rail model in the band for 4-point interpolation
     # (causal: up to 4 corners, where |W| = 1/256; beyond it the kernel is negligible)
@@ -764,7 +817,11 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
     # Smooth spatial edge: the kernel fades to zero over the last 15 % of its extent (below the
     # tolerance there anyway), so a load entering or leaving its reach is a smooth event.
     edge = _taper(xf, 0.85 * x_extent, x_extent)
-    every = max(1, int(round(_SVD_KX / (k_grid * dx))))
+    # exact rows of step (3): the medium grid and every fine row near the load (all when the
+    # table is kept); the SVD's subset is one of every few of them, so that its rows serve twice
+    every_fine = keep_table or mid == 1
+    exact_idx = np.arange(xf.size) if every_fine else np.union1d(np.arange(4 * mid), np.arange(0, xf.size, mid))
+    every = (1 if every_fine else mid) * max(1, int(round(_SVD_KX / (k_grid * dx * (1 if every_fine else mid)))))
     subset = np.union1d(np.arange(min(8, xf.size)), np.arange(0, xf.size, every))
 
     def windowed(h, sl):
@@ -784,9 +841,17 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
     # (2) subset rows, stacked quantities normalised by their largest value, SVD by the Gram matrix
     n_q = len(QUANTITIES)
     stacked = np.empty((subset.size, n_q * n_l))
-    for sl, rows, _ in _rows(spec, n_rows, xf[subset]):
+    # per subset row and quantity: the residue set to zero, the row's absolute sum, its acausal part
+    sub_sums = {q: np.empty((subset.size, 3)) for q in QUANTITIES}
+
+    def fill(sl, rows, removed, out=stacked):  # disjoint rows of `stacked` per block
         for i, q in enumerate(QUANTITIES):
-            stacked[sl, i * n_l : (i + 1) * n_l] = windowed(rows[q], subset[sl])
+            w = windowed(rows[q], subset[sl])
+            out[sl, i * n_l : (i + 1) * n_l] = w
+            sub_sums[q][sl] = np.stack([removed[q], np.abs(rows[q]).sum(axis=1), np.abs(w[:, :n_neg]).sum(axis=1)], 1)
+
+    for _ in _rows(spec, n_rows, xf[subset], fill):
+        pass
     scale = {q: float(np.abs(stacked[:, i * n_l : (i + 1) * n_l]).max()) or 1.0 for i, q in enumerate(QUANTITIES)}
     for i, q in enumerate(QUANTITIES):
         stacked[:, i * n_l : (i + 1) * n_l] /= scale[q]
@@ -795,24 +860,29 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
     # every D0-th lag (fs/D0 > 2.2 f_stop).
     d0 = max(1, int(fs // (2.2 * f_stop)))
     sub = stacked[:, ::d0]
-    evals, evecs = np.linalg.eigh((sub @ sub.T) * d0)
+    evals, evecs = np.linalg.eigh(_gram(sub) * d0)
     order = np.argsort(evals)[::-1]
     evals = np.clip(evals[order], 0.0, None)
     u = evecs[:, order]
     energy = np.cumsum(evals[::-1])[::-1]
     small = np.sqrt(energy / max(energy[0], 1e-300)) < 0.3 * tol
     rank = max(int(np.argmax(small)) if np.any(small) else evals.size, 1)
-    coef = u[:, :rank].T @ stacked
+    coef = _product(u[:, :rank].T, stacked)
 
     # (3) spatial factors: the rows of the medium grid (and every fine row near the load) computed
     # in blocks and projected on the temporal factors (least squares), interpolated to the fine
     # grid (8-point Lagrange; the rows are smooth in x on x >= 0); the reconstruction error is
-    # measured on exact rows between the medium points (every seventh fine distance).
+    # measured on exact rows midway between medium points.
     tail = _tail_amplitude(spec, xf) * edge if spec.damping == "hysteretic" else None
-    every_fine = keep_table or mid == 1
-    exact_idx = np.arange(xf.size) if every_fine else np.union1d(np.arange(4 * mid), np.arange(0, xf.size, mid))
-    check_idx = np.setdiff1d(np.arange(1, xf.size, 7), exact_idx) if not every_fine else np.arange(1, xf.size, 3)
+    # checked where interpolation errs most: midway between medium points (every fifth interval)
+    check_idx = (
+        np.setdiff1d(np.arange(mid // 2, xf.size, 5 * mid), exact_idx) if not every_fine else np.arange(1, xf.size, 3)
+    )
     spacing = np.gradient(xf[exact_idx]) if exact_idx.size > 1 else np.ones(1)
+    weight_x = np.where(xf[exact_idx] > 0, 2.0, 1.0) * spacing  # both sides of the load, per length
+    in_subset = np.isin(exact_idx, subset)
+    pos_sub, pos_new = np.flatnonzero(in_subset), np.flatnonzero(~in_subset)
+    new_idx = exact_idx[pos_new]
     for _attempt in range(4):
         gram_inv = np.linalg.inv(coef @ coef.T)
         # float32 products: rounding ~1e-7 of the kernel, far below any tolerance allowed
@@ -821,24 +891,42 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
         tables: dict[str, np.ndarray] = (
             {q: np.empty((xf.size, n_l), dtype=np.float32) for q in QUANTITIES} if keep_table else {}
         )
-        removed = dict.fromkeys(QUANTITIES, 0.0)
-        totals = dict.fromkeys(QUANTITIES, 0.0)
-        acausal = dict.fromkeys(QUANTITIES, 0.0)
-        for sl, rows, rem in _rows(spec, n_rows, xf[exact_idx]):
-            idx = exact_idx[sl]
+        # the subset's rows, already computed, then the others
+        sums_sub = {q: weight_x[pos_sub] @ sub_sums[q] for q in QUANTITIES}
+        removed = {q: float(v[0]) for q, v in sums_sub.items()}
+        totals = {q: float(v[1] + v[0]) for q, v in sums_sub.items()}
+        acausal = {q: float(v[2]) for q, v in sums_sub.items()}
+
+        def project_subset(lo, a_exact=a_exact, tables=tables, proj32=proj32, stacked=stacked):
+            rows_sub = slice(lo, min(lo + 256, subset.size))
+            a_exact[pos_sub[rows_sub]] = stacked[rows_sub].astype(np.float32) @ proj32
+            for i, q in enumerate(QUANTITIES):
+                if keep_table:
+                    tables[q][subset[rows_sub]] = stacked[rows_sub, i * n_l : (i + 1) * n_l] * scale[q]
+
+        list(_in_order(project_subset, range(0, subset.size, 256)))
+
+        def project(sl, rows, rem, a_exact=a_exact, tables=tables, proj32=proj32):  # disjoint rows per block
+            idx = new_idx[sl]
             block = np.empty((idx.size, n_q * n_l), dtype=np.float32)
-            wgt = np.where(xf[idx] > 0, 2.0, 1.0) * spacing[sl]  # both sides of the load, per length
+            wgt = weight_x[pos_new[sl]]
+            sums = {}
             for i, q in enumerate(QUANTITIES):
                 w = windowed(rows[q], idx)
                 if keep_table:
                     tables[q][idx] = w
                 block[:, i * n_l : (i + 1) * n_l] = w / scale[q]
                 rem_w = float(wgt @ rem[q])
+                total_w = float(wgt @ np.abs(rows[q]).sum(axis=1)) + rem_w
+                sums[q] = (rem_w, total_w, float(wgt @ np.abs(w[:, :n_neg]).sum(axis=1)))
+            a_exact[pos_new[sl]] = block @ proj32
+            return sums
+
+        for sums in _rows(spec, n_rows, xf[new_idx], project):  # summed in order: the same bits
+            for q, (rem_w, total_w, acausal_w) in sums.items():
                 removed[q] += rem_w
-                totals[q] += float(wgt @ np.abs(rows[q]).sum(axis=1)) + rem_w
-                acausal[q] += float(wgt @ np.abs(w[:, :n_neg]).sum(axis=1))
-            a_exact[sl] = block @ proj32
-            del block
+                totals[q] += total_w
+                acausal[q] += acausal_w
         if every_fine:
             spatial = a_exact
         else:
@@ -846,17 +934,20 @@ def _build(spec: _Spec, keep_table: bool) -> TrackKernel:
             spatial = _upsample(a_exact[medium], mid)
             spatial[exact_idx] = a_exact  # exact where computed (all of the first points)
         err = dict.fromkeys(QUANTITIES, 0.0)
-        for sl, rows, _ in _rows(spec, n_rows, xf[check_idx]):
+
+        def residual(sl, rows, _removed, spatial=spatial, coef32=coef32):
             idx = check_idx[sl]
             exact = np.concatenate([windowed(rows[q], idx) / scale[q] for q in QUANTITIES], axis=1)
             resid = np.abs(spatial[idx].astype(np.float32) @ coef32 - exact)
-            for i, q in enumerate(QUANTITIES):
-                err[q] = max(err[q], float(resid[:, i * n_l : (i + 1) * n_l].max(initial=0.0)))
-            del exact, resid
+            return {q: float(resid[:, i * n_l : (i + 1) * n_l].max(initial=0.0)) for i, q in enumerate(QUANTITIES)}
+
+        for block_err in _rows(spec, n_rows, xf[check_idx], residual):
+            for q in QUANTITIES:
+                err[q] = max(err[q], block_err[q])
         if max(err.values()) <= tol or rank >= evals.size:
             break
         rank = min(evals.size, rank + max(2, rank // 4))  # rare: the energy rule fell short
-        coef = u[:, :rank].T @ stacked
+        coef = _product(u[:, :rank].T, stacked)
     del stacked
 
     def symmetric(arr):

@@ -478,8 +478,12 @@ class ContinuousTrack:
         if not np.all(np.isfinite(x)):
             raise RailvibInputError("x", x, "finite distances [m]")
         k, weight = self.wave_residues(np.abs(f), damping, reference_frequency)
-        alpha = 1j * np.sum(weight * np.exp(1j * k * np.abs(x)[..., None]), axis=-1)
-        return np.where(f < 0, np.conj(alpha), alpha)
+        ax = np.abs(x)
+        # the two waves summed explicitly (the kernel's hot path: no reduction over a length-2 axis)
+        alpha = weight[..., 0] * np.exp(1j * k[..., 0] * ax)
+        alpha += weight[..., 1] * np.exp(1j * k[..., 1] * ax)
+        alpha *= 1j
+        return np.where(f < 0, np.conj(alpha), alpha) if np.any(f < 0) else alpha
 
     def critical_speed(self) -> float:
         """Critical speed [m/s] of a moving load on the track (Euler–Bernoulli rail), damping ignored.
