@@ -11,13 +11,22 @@ factors; both after a warm-up call (numba compiled, kernel cached). Run on one c
 
     OMP_NUM_THREADS=1 python benchmarks/response.py
     python benchmarks/response.py --kernels [--quick] [--no-table]   # kernel build cost vs band (2 threads)
+    python benchmarks/response.py --issue9 [--all-rates]   # the 5 kHz band's budgets (issue 9), below
+
+``--issue9`` prints exactly the budget figures of the 5 kHz band, each case in a fresh process
+(wall time, CPU time of all its threads, peak resident memory; the load average around it):
+the kernel build for 5 kHz at 25.6 kHz with the default profile (causal damping, the rail its
+band needs: Timoshenko) against the budget (<= 10 s, <= 1.5 GB) and against baselines run the
+same way (the same build on one thread; the Euler rail; the hysteretic model), and the
+8-coach / 3-sensor passage with that kernel already cached on disk (<= 5 s) against the same
+passage on the default 500 Hz band at 10 kHz. ``--all-rates`` adds the build at 20 and 51.2 kHz.
 """
 
 from __future__ import annotations
 
 import os
 
-if "--kernels" not in __import__("sys").argv[1:]:  # the convolution on one core; kernel builds on the machine's 2
+if not {"--kernels", "--issue9", "--issue9-child"} & set(__import__("sys").argv[1:]):  # the convolution on one core
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
@@ -142,5 +151,140 @@ def kernel_costs() -> None:
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 
 
+def _issue9_child(spec: str) -> None:
+    """One case of ``--issue9`` in this (fresh) process; prints one JSON line of its figures."""
+    import json
+    import resource
+
+    case = json.loads(spec)
+    out = {}
+    if case["kind"] == "kernel":
+        import railvib.response.kernel as kernel_module
+
+        if case.get("threads") == 1:
+            kernel_module._WORKERS = 1  # the baseline: every block on the calling thread
+        track = get_track_preset(DEFAULT_TRACK_PRESET)
+        from railvib.profiles import get_profile
+
+        rail = case.get("rail", get_profile("default").rail)
+        track = track.rail_for_band(rail, case["band"])
+        t0, c0 = time.perf_counter(), time.process_time()
+        k = track_kernel(
+            track, case["fs"], case["damping"], max_frequency=case["band"], band_limit=case["band_limit"], cache=False
+        )
+        out.update(wall=time.perf_counter() - t0, cpu=time.process_time() - c0, rank=k.rank, rail=track.rail)
+        out.update(extent=k.x_extent, window=(k.n_acausal + k.n_causal) / k.sample_rate)
+        out.update(error=max(k.approximation_error.values()))
+    else:  # the passage, its kernel read from the disk cache the warm-up process filled
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from passage import build  # benchmarks/passage.py: the 8-coach train with 4 flats
+
+        from railvib.passage import simulate_passage
+        from railvib.response import kernel as kernel_module
+
+        track, train = build(8, rough=False)
+        keys = {"max_frequency": case["band"], "band_limit": case["band_limit"]} if case["band"] else {}
+        args = (track, train, 100 / 3.6, np.array([0.0, 2.5, 5.0]))
+        opts = dict(output_step=1.0 / case["fs"], profile="default", **keys)
+        if case.get("warm"):
+            simulate_passage(*args, **opts)  # builds the kernel (and numba caches) for the next process
+        else:
+            t0, c0 = time.perf_counter(), time.process_time()
+            ds = simulate_passage(*args, **opts)
+            out.update(wall=time.perf_counter() - t0, cpu=time.process_time() - c0)
+            out.update(source=kernel_module.last_kernel_source["source"], rail=ds.attrs["kernel_rail"])
+            out.update(samples=int(ds.sizes["time"]), interaction=float(ds.attrs["interaction_seconds"]))
+    out["rss"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MiB (Linux: kB)
+    print("ISSUE9 " + json.dumps(out))
+
+
+def _issue9_run(case: dict, env: dict) -> dict:
+    import json
+    import subprocess
+
+    load = os.getloadavg()[0]
+    proc = subprocess.run(
+        [sys.executable, os.path.abspath(__file__), "--issue9-child", json.dumps(case)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("ISSUE9 ")][-1]
+    return {**json.loads(line[7:]), "load": 0.5 * (load + os.getloadavg()[0])}
+
+
+def issue9() -> None:
+    """The budgets of issue 9 (see the module docstring)."""
+    import tempfile
+
+    env = {**os.environ, "RAILVIB_CACHE_DIR": tempfile.mkdtemp(prefix="railvib-issue9-")}
+    print(f"railvib issue-9 budgets on {os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.1f}")
+    print(f"track {DEFAULT_TRACK_PRESET}, default profile; every case in a fresh process")
+    base = {"kind": "kernel", "fs": 25_600.0, "band": 5000.0, "damping": "causal", "band_limit": "linear_phase"}
+    cases = [
+        ("budget: causal, 5 kHz at 25.6 kHz (default rail)", base),
+        ("  baseline: the same on one thread", {**base, "threads": 1}),
+        ("  baseline: Euler rail (the paper's)", {**base, "rail": "euler"}),
+        ("  hysteretic, zero-phase, 5 kHz at 25.6 kHz", {**base, "damping": "hysteretic", "band_limit": "zero_phase"}),
+    ]
+    if "--all-rates" in sys.argv[1:]:
+        cases += [(f"  causal, 5 kHz at {fs / 1e3:g} kHz", {**base, "fs": fs}) for fs in (20_000.0, 51_200.0)]
+    print(
+        "\nkernel build                                         | wall    | CPU     | peak RSS | rail       | rank | window  | load"
+    )
+    results = {}
+    for label, case in cases:
+        r = results[label] = _issue9_run(case, env)
+        print(
+            f"{label:52s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['rail']:10s} | "
+            f"{r['rank']:4d} | {r['window'] * 1e3:4.0f} ms | {r['load']:.1f}",
+            flush=True,
+        )
+    budget = results[cases[0][0]]
+    print(
+        f"budget kernel build <= 10 s and <= 1.5 GB: wall {budget['wall']:.2f} s ({budget['wall'] / 10:.2f} of it), "
+        f"CPU {budget['cpu']:.2f} s, peak {budget['rss'] / 1024:.2f} GiB ({budget['rss'] / 1536:.2f} of it) -> "
+        f"{'holds' if budget['wall'] <= 10 and budget['rss'] <= 1536 else 'DOES NOT HOLD'}"
+    )
+    one = results[cases[1][0]]
+    euler = results[cases[2][0]]
+    print(
+        f"ratios: one thread / two threads {one['wall'] / budget['wall']:.2f}x wall; "
+        f"Timoshenko / Euler rail {budget['cpu'] / euler['cpu']:.2f}x CPU"
+    )
+
+    print(
+        "\n8-coach / 3-sensor passage (4 flats, 100 km/h), kernel cached on disk | wall | CPU | peak RSS | kernel | load"
+    )
+    passages = [
+        (
+            "budget: 5 kHz band, 25.6 kHz record",
+            {"kind": "passage", "fs": 25_600.0, "band": 5000.0, "band_limit": "linear_phase"},
+        ),
+        ("  baseline: default band (500 Hz causal), 10 kHz record", {"kind": "passage", "fs": 10_000.0, "band": None}),
+    ]
+    timed = {}
+    for label, case in passages:
+        _issue9_run({**case, "warm": True}, env)  # builds and stores the kernel: the budget is "once it exists"
+        r = timed[label] = _issue9_run(case, env)
+        print(
+            f"{label:56s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['source']} ({r['rail']}) | {r['load']:.1f}",
+            flush=True,
+        )
+    p = timed[passages[0][0]]
+    print(
+        f"budget passage <= 5 s once the kernel exists: wall {p['wall']:.2f} s ({p['wall'] / 5:.2f} of it), CPU {p['cpu']:.2f} s "
+        f"-> {'holds' if p['wall'] <= 5 else 'DOES NOT HOLD'}; ratio to the default band: "
+        f"{p['wall'] / timed[passages[1][0]]['wall']:.2f}x wall"
+    )
+    print(f"load average at the end {os.getloadavg()[0]:.1f}")
+
+
 if __name__ == "__main__":
-    kernel_costs() if "--kernels" in sys.argv[1:] else main()
+    if "--issue9-child" in sys.argv[1:]:
+        _issue9_child(sys.argv[sys.argv.index("--issue9-child") + 1])
+    elif "--issue9" in sys.argv[1:]:
+        issue9()
+    else:
+        kernel_costs() if "--kernels" in sys.argv[1:] else main()
