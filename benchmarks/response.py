@@ -179,13 +179,20 @@ def _issue9_child(spec: str) -> None:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         from passage import build  # benchmarks/passage.py: the 8-coach train with 4 flats
 
-        from railvib.passage import simulate_passage
+        from railvib.passage import ModelOptions, ResponseOptions, SamplingOptions, simulate_passage
         from railvib.response import kernel as kernel_module
 
         track, train = build(8, rough=False)
         keys = {"max_frequency": case["band"], "band_limit": case["band_limit"]} if case["band"] else {}
         args = (track, train, 100 / 3.6, np.array([0.0, 2.5, 5.0]))
-        opts = dict(output_step=1.0 / case["fs"], profile="default", **keys)
+        from railvib.profiles import get_profile
+
+        profile = get_profile("default").replace(rail=case.get("rail", "auto"))
+        opts = dict(
+            model=ModelOptions(profile=profile),
+            response=ResponseOptions(**keys),
+            sampling=SamplingOptions(output_step=1.0 / case["fs"]),
+        )
         if case.get("warm"):
             simulate_passage(*args, **opts)  # builds the kernel (and numba caches) for the next process
         else:
@@ -208,10 +215,11 @@ def _issue9_run(case: dict, env: dict) -> dict:
         capture_output=True,
         text=True,
         env=env,
-        check=True,
     )
-    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("ISSUE9 ")][-1]
-    return {**json.loads(line[7:]), "load": 0.5 * (load + os.getloadavg()[0])}
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("ISSUE9 ")]
+    if proc.returncode or not lines:  # e.g. a kernel refused: its one-line reason
+        return {"error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
+    return {**json.loads(lines[-1][7:]), "load": 0.5 * (load + os.getloadavg()[0])}
 
 
 def issue9() -> None:
@@ -222,11 +230,13 @@ def issue9() -> None:
     print(f"railvib issue-9 budgets on {os.cpu_count()} cores; load average at start {os.getloadavg()[0]:.1f}")
     print(f"track {DEFAULT_TRACK_PRESET}, default profile; every case in a fresh process")
     base = {"kind": "kernel", "fs": 25_600.0, "band": 5000.0, "damping": "causal", "band_limit": "linear_phase"}
+    hyst = {"damping": "hysteretic", "band_limit": "zero_phase"}
     cases = [
         ("budget: causal, 5 kHz at 25.6 kHz (default rail)", base),
         ("  baseline: the same on one thread", {**base, "threads": 1}),
         ("  baseline: Euler rail (the paper's)", {**base, "rail": "euler"}),
-        ("  hysteretic, zero-phase, 5 kHz at 25.6 kHz", {**base, "damping": "hysteretic", "band_limit": "zero_phase"}),
+        ("  hysteretic (paper's profile: Euler rail)", {**base, **hyst, "rail": "euler"}),
+        ("  hysteretic, Timoshenko rail", {**base, **hyst}),
     ]
     if "--all-rates" in sys.argv[1:]:
         cases += [(f"  causal, 5 kHz at {fs / 1e3:g} kHz", {**base, "fs": fs}) for fs in (20_000.0, 51_200.0)]
@@ -236,6 +246,9 @@ def issue9() -> None:
     results = {}
     for label, case in cases:
         r = results[label] = _issue9_run(case, env)
+        if "error" in r:
+            print(f"{label:52s} | refused: {r['error']}", flush=True)
+            continue
         print(
             f"{label:52s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['rail']:10s} | "
             f"{r['rank']:4d} | {r['window'] * 1e3:4.0f} ms | {r['load']:.1f}",
@@ -257,17 +270,19 @@ def issue9() -> None:
     print(
         "\n8-coach / 3-sensor passage (4 flats, 100 km/h), kernel cached on disk | wall | CPU | peak RSS | kernel | load"
     )
+    wide = {"kind": "passage", "fs": 25_600.0, "band": 5000.0, "band_limit": "linear_phase"}
     passages = [
-        (
-            "budget: 5 kHz band, 25.6 kHz record",
-            {"kind": "passage", "fs": 25_600.0, "band": 5000.0, "band_limit": "linear_phase"},
-        ),
+        ("budget: 5 kHz band, 25.6 kHz record", wide),
+        ("  the same with the Euler rail", {**wide, "rail": "euler"}),
         ("  baseline: default band (500 Hz causal), 10 kHz record", {"kind": "passage", "fs": 10_000.0, "band": None}),
     ]
     timed = {}
     for label, case in passages:
         _issue9_run({**case, "warm": True}, env)  # builds and stores the kernel: the budget is "once it exists"
         r = timed[label] = _issue9_run(case, env)
+        if "error" in r:
+            print(f"{label:56s} | failed: {r['error']}", flush=True)
+            continue
         print(
             f"{label:56s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['source']} ({r['rail']}) | {r['load']:.1f}",
             flush=True,
@@ -276,7 +291,7 @@ def issue9() -> None:
     print(
         f"budget passage <= 5 s once the kernel exists: wall {p['wall']:.2f} s ({p['wall'] / 5:.2f} of it), CPU {p['cpu']:.2f} s "
         f"-> {'holds' if p['wall'] <= 5 else 'DOES NOT HOLD'}; ratio to the default band: "
-        f"{p['wall'] / timed[passages[1][0]]['wall']:.2f}x wall"
+        f"{p['wall'] / timed[passages[-1][0]]['wall']:.2f}x wall"
     )
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
