@@ -125,7 +125,7 @@ _BLOCK_BYTES = 48e6  # [bytes] rows per inverse-FFT block of the build (bounds i
 _WORKERS = 2  # threads of the build's FFTs
 _FIRST_PERIOD = 0.5  # [s] first DFT period tried (doubled until the kernel fits in half of it)
 _MAX_DURATION = 16.0  # [s] no DFT period beyond half of it: a kernel that has not decayed in 4 s is refused
-_MEMORY_BUDGET = 0.8e9  # [bytes] largest subset table of the SVD (refused beyond, with the reason)
+_MEMORY_BUDGET = 2.0e9  # [bytes] largest subset table of the SVD (refused beyond, with the reason; 1.2 GB: 5 kHz Timoshenko at 51.2 kHz)
 _SVD_KX = 1.0  # spacing of the SVD's distance subset, in units of the shortest wave's 1/k
 _MEDIUM_KX = 0.5  # spacing of the exactly computed spatial factors, in the same units
 
