@@ -56,14 +56,17 @@ has not decayed within 4 s (no or too little loss: it rings on at a resonance) i
 one line naming its smallest loss factor, instead of an unbounded build.
 
 *Low rank.* The windowed remainder on the x-grid, for the three quantities stacked, is factored
-by SVD, ``h_q(x, t) ≈ Σ_r a_r(x) b_{q,r}(t)``. The SVD runs on a subset of the distances (about
-one per ``1/k`` of the shortest wave in the band; the rows are smooth in x on x ≥ 0); every row
-of the fine interpolation grid is then computed in blocks, with a period only three window
-lengths long, and projected on the temporal factors (least squares), so the full table is never
+by SVD, ``h_q(x, t) ≈ Σ_r a_r(x) b_{q,r}(t)``. The x-grid is sized from the shortest wave of the
+track's own rail model in the band (:meth:`ContinuousTrack.wavenumbers`: Euler or Timoshenko).
+The SVD runs on a subset of the distances (about one per ``1/k`` of that wave; the rows are
+smooth in x on x ≥ 0), drawn from the medium grid (two per ``1/k``) whose rows are then all
+computed in blocks, with a period twice the window, and projected on the temporal factors
+(least squares; the subset's rows are used again, not recomputed), so the full table is never
 held. The rank keeps the subset's discarded energy below ``0.3 tolerance``; the largest
-absolute error of the reconstruction, relative to each quantity's largest value, is measured on
-every third fine distance (:attr:`TrackKernel.approximation_error`) and the rank raised if it
-exceeds ``tolerance``.
+absolute error of the reconstruction, relative to each quantity's largest value, is measured
+on exact rows midway between medium points (:attr:`TrackKernel.approximation_error`) and the
+rank raised if it exceeds ``tolerance``. Blocks of rows and their work run on two threads of
+one-thread FFT and BLAS, in order, so a kernel is the same bits in every process.
 
 *Quantities.* Each quantity is a transfer function applied to the band-limited receptance
 (``_TRANSFER``: ``1``, ``iω``, ``−ω²``); a new one is one entry there.
