@@ -47,7 +47,7 @@ def test_impact_acceleration_spectrum_is_the_receptances_to_5_khz(fs):
     track, t, force, ds = _impact_response(fs)
     assert ds.attrs["kernel_rail"] == "timoshenko"  # the default profile's rail above its frequency
     assert track.timoshenko_frequency() < BAND
-    a = ds["acceleration"].values[0]
+    a = ds["rail_acceleration"].values[0]
     tau = ds.attrs["kernel_group_delay"]
     f = np.fft.rfftfreq(t.size, 1.0 / fs)
     band = (f >= 20.0) & (f <= BAND)
