@@ -133,6 +133,24 @@ def test_simulated_record(passage):
     _follows(rec, "record")
 
 
+def test_per_axle_windows(passage):
+    from railvib.sensors import Acquisition, AxleCounter, Sensor, axle_windows, measure
+
+    sensors = [Sensor("SG1", "strain_bridge", 5.0), Sensor("SG2", "strain_bridge", 6.0), AxleCounter("AC", 4.0)]
+    rec = measure(passage, sensors, Acquisition(sample_rate=1000.0))
+    ds = axle_windows(rec).to_dataset()
+    assert ds.sizes["axle"] == 4  # the coach's four axles
+    _follows(ds, "windows")
+
+
+def test_detection_benchmark_record(passage):
+    from railvib.detection.synthetic import passage_record
+
+    rec, _ = passage_record(passage, counter_position=4.0)
+    assert "axle_counter_time" in rec
+    _follows(rec, "record")
+
+
 def test_imported_record(tmp_path):
     from railvib.io.importer import import_record
 

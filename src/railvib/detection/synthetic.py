@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from railvib.results import record_dataset, variable_attrs
+
 __all__ = ["passage_record", "RECORD_QUANTITY", "RECORD_UNITS"]
 
 #: Passage variable -> record quantity.
@@ -66,21 +68,23 @@ def passage_record(
             qty.append(q)
             units.append(RECORD_UNITS[q])
             names.append(f"{name}_{q.split('_')[-1][:4]}")
-    rec = xr.Dataset(
+    rec = record_dataset(
         {
-            "signal": (("channel", "time"), np.stack(chans), {"long_name": "measured signal"}),
-            "channel_position": ("channel", np.array(pos), {"units": "m"}),
-            "channel_quantity": ("channel", np.array(qty, dtype=str)),
-            "channel_units": ("channel", np.array(units, dtype=str)),
+            "signal": np.stack(chans),
+            "channel_position": np.array(pos),
+            "channel_quantity": np.array(qty, dtype=str),
+            "channel_units": np.array(units, dtype=str),
         },
-        coords={"time": ("time", t - t[0], {"units": "s"}), "channel": np.array(names, dtype=str)},
-        attrs={"sample_rate": fs},
+        {"time": t - t[0], "channel": np.array(names, dtype=str)},
+        {"sample_rate": fs},
     )
     if counter_position is not None:
         x = ds["contact_position"].values  # (wheel, time)
         times = np.array([np.interp(counter_position, x[j], t) for j in range(x.shape[0])])
         times = times + rng.normal(0.0, counter_jitter, times.size)
-        rec["axle_counter_time"] = ("axle_event", times, {"units": "s", "position": float(counter_position)})
+        rec["axle_counter_time"] = xr.Variable(
+            "axle_event", times, {**variable_attrs("axle_counter_time"), "position": float(counter_position)}
+        )
     truth = {
         "flat_axles": [int(w) for w in np.atleast_1d(ds["flat_wheel"].values)] if "flat_wheel" in ds else [],
         "flat_length": [float(v) for v in np.atleast_1d(ds["flat_length"].values)] if "flat_length" in ds else [],

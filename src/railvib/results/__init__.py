@@ -17,6 +17,7 @@ from railvib.results.build import (
     record_dataset,
     response_dataset,
     schema_problems,
+    windows_dataset,
 )
 from railvib.results.schema import (
     KINDS,
@@ -42,6 +43,7 @@ __all__ = [
     "response_dataset",
     "passage_dataset",
     "record_dataset",
+    "windows_dataset",
     "receptance_dataset",
     "schema_problems",
     "is_volatile_attr",

@@ -17,6 +17,7 @@ __all__ = [
     "response_dataset",
     "passage_dataset",
     "record_dataset",
+    "windows_dataset",
     "receptance_dataset",
     "schema_problems",
 ]
@@ -103,6 +104,11 @@ def passage_dataset(
 def record_dataset(data: Mapping, coords: Mapping, attrs: Mapping | None = None, *, extra: Mapping | None = None):
     """A measurement record in the record contract's layout (docs/records.md)."""
     return build_dataset("record", data, coords, attrs, extra=extra)
+
+
+def windows_dataset(data: Mapping, coords: Mapping, attrs: Mapping | None = None, *, extra: Mapping | None = None):
+    """Per-axle windows of a record over (``axle``, ``channel``) (``AxleWindows.to_dataset``)."""
+    return build_dataset("windows", data, coords, attrs, extra=extra)
 
 
 def receptance_dataset(data: Mapping, coords: Mapping, attrs: Mapping | None = None):

@@ -27,7 +27,18 @@ from types import MappingProxyType
 __all__ = ["Variable", "VARIABLES", "KINDS", "UNITS_PER_CHANNEL", "MEASURED_QUANTITIES", "variable_attrs", "dims_of"]
 
 #: the kinds of result the schema describes
-KINDS = ("contact", "contacts", "response", "passage", "record", "sweep", "receptance", "figure2", "figure3")
+KINDS = (
+    "contact",
+    "contacts",
+    "response",
+    "passage",
+    "record",
+    "windows",
+    "sweep",
+    "receptance",
+    "figure2",
+    "figure3",
+)
 
 #: the quantities a record's channel may hold (``channel_quantity``; docs/records.md)
 MEASURED_QUANTITIES = (
@@ -298,7 +309,7 @@ _COORDS = [
 
 # the measurement record (docs/records.md): names fixed by the contract
 _RECORD = [
-    _v("channel", "1", "channel name", record=_C),
+    _v("channel", "1", "channel name", record=_C, windows=_C),
     _v("signal", None, "measured signal (units per channel in channel_units)", record=("channel", "time")),
     _v("channel_position", "m", "channel position along the rail (train moving towards +x)", record=_C),
     _v("channel_quantity", "1", "measured quantity", record=_C),
@@ -323,6 +334,19 @@ _RECORD = [
     _v("channel_clipped_fraction", "1", "fraction of samples at the range limit", record=_C),
     _v("channel_source_units", "1", "units of the channel in the imported file", record=_C),
     _v("channel_source_column", "1", "column of the imported file", record=_C),
+]
+
+# per-axle windows of a record (railvib.sensors.axle_windows -> AxleWindows.to_dataset)
+_AX = ("axle",)
+_AXC = ("axle", "channel")
+_WINDOWS = [
+    _v("axle", "1", "axle number in order of passage, from 1", windows=_AX),
+    _v("axle_time", "s", "axle passing time at the reference position (attribute reference_position [m])", windows=_AX),
+    _v("axle_speed", "m s-1", "axle speed", windows=_AX),
+    _v("axle_spacing", "m", "distance to the next axle (NaN for the last)", windows=_AX),
+    _v("passage_time", "s", "axle passing time at the channel", windows=_AXC),
+    _v("window_start", "s", "start of the axle's window", windows=_AXC),
+    _v("window_stop", "s", "end of the axle's window", windows=_AXC),
 ]
 
 # a sweep store's per-case arrays (its passage variables: see dims_of)
@@ -354,7 +378,18 @@ _FIGURE = [
     ),
 ]
 
-_ALL = [*_COORDS, *_CONTACT_STATE, *_PER_WHEEL, *_SIGNALS, *_TRUTH, *_RECORD, *_SWEEP, *_RECEPTANCE, *_FIGURE]
+_ALL = [
+    *_COORDS,
+    *_CONTACT_STATE,
+    *_PER_WHEEL,
+    *_SIGNALS,
+    *_TRUTH,
+    *_RECORD,
+    *_WINDOWS,
+    *_SWEEP,
+    *_RECEPTANCE,
+    *_FIGURE,
+]
 
 #: name -> :class:`Variable`: every variable of every result railvib makes
 VARIABLES: MappingProxyType = MappingProxyType({v.name: v for v in _ALL})

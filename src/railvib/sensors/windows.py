@@ -76,35 +76,22 @@ class AxleWindows:
         return sig.isel(time=np.nonzero(inside)[0])
 
     def to_dataset(self):
-        """The windows as an xarray Dataset over ``axle`` (1-based) and ``channel``."""
-        import xarray as xr
+        """The windows as an xarray Dataset over ``axle`` (1-based) and ``channel`` (schema kind ``"windows"``)."""
+        from railvib.results import windows_dataset
 
-        axle = np.arange(1, self.n_axles + 1)
-        ds = xr.Dataset(
-            coords={
-                "axle": ("axle", axle, {"units": "1", "long_name": "axle number in order of passage"}),
-                "channel": ("channel", np.asarray(self.channels, dtype=str), {"long_name": "channel name"}),
-            }
+        return windows_dataset(
+            {
+                "axle_time": self.axle_time,
+                "axle_speed": self.axle_speed,
+                "axle_spacing": np.append(self.axle_spacing, np.nan),
+                "passage_time": self.passage_time,
+                "window_start": self.window_start,
+                "window_stop": self.window_stop,
+            },
+            {"axle": np.arange(1, self.n_axles + 1), "channel": np.asarray(self.channels, dtype=str)},
+            {"method": self.method, "reference_position": self.reference_position},
+            extra={"axle_time": {"reference_position": self.reference_position}},
         )
-        ds["axle_time"] = (
-            "axle",
-            self.axle_time,
-            {"units": "s", "long_name": f"axle passing time at x = {self.reference_position:g} m"},
-        )
-        ds["axle_speed"] = ("axle", self.axle_speed, {"units": "m s-1", "long_name": "axle speed"})
-        ds["axle_spacing"] = (
-            "axle",
-            np.append(self.axle_spacing, np.nan),
-            {"units": "m", "long_name": "distance to the next axle (NaN for the last)"},
-        )
-        for name, values, long_name in (
-            ("passage_time", self.passage_time, "axle passing time at the channel"),
-            ("window_start", self.window_start, "start of the axle's window"),
-            ("window_stop", self.window_stop, "end of the axle's window"),
-        ):
-            ds[name] = (("axle", "channel"), values, {"units": "s", "long_name": long_name})
-        ds.attrs.update(method=self.method, reference_position=self.reference_position)
-        return ds
 
 
 def axle_windows(
