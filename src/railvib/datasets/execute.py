@@ -317,8 +317,12 @@ def _on_dask(client, sweep, pending, base, layout, report):
     running = as_completed()
     cases_of = {}
 
-    def threads() -> int:
-        return max(1, sum(client.nthreads().values()))
+    asked = {"at": -1.0, "threads": 1}
+
+    def threads() -> int:  # the cluster may grow or shrink; ask the scheduler at most once a second
+        if time.monotonic() - asked["at"] >= 1.0:
+            asked.update(at=time.monotonic(), threads=max(1, sum(client.nthreads().values())))
+        return int(asked["threads"])
 
     def submit() -> None:
         n = threads()
@@ -353,8 +357,9 @@ def _on_dask(client, sweep, pending, base, layout, report):
 
 def _commit(results, store, report, progress, every: float = 1.0) -> None:
     """Write every finished case; commit the written ones once ``every`` seconds have passed (or
-    50 times the last commit's duration, so that commits take at most 2 % of the client's
-    time; and at the end, also on Ctrl-C); count them; note failures and the workers' peak memory."""
+    100 times the last commit's duration, so that commits take at most 1 % of the client's
+    time: a commit rewrites every small array's block, about 20 ms; and at the end, also on
+    Ctrl-C); count them; note failures and the workers' peak memory."""
     n_done = report.already_done
     last = time.monotonic()
     interval = every
@@ -363,7 +368,7 @@ def _commit(results, store, report, progress, every: float = 1.0) -> None:
         nonlocal n_done, interval
         t0 = time.monotonic()
         committed = store.flush()
-        interval = max(every, 50.0 * (time.monotonic() - t0))
+        interval = max(every, 100.0 * (time.monotonic() - t0))
         for _ in committed:
             report.run += 1
             n_done += 1
