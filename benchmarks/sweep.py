@@ -6,7 +6,8 @@ run, one after the other, each into a new store:
 
   A. baseline: a plain loop in this process, ``run_scenario`` for each case and its arrays
      written into the store (the same store code, so the same bytes: checked below), committed
-     once a second as ``run_sweep`` does; warm (kernel built, numba loaded) by one case first;
+     once a second; warm (kernel built, numba loaded) by one case first; run first and again
+     last (A'), the baseline is the mean of the two (the load of a shared machine drifts);
   B. ``run_sweep`` on a LocalCluster of 1 worker (warmed the same way first; cluster start-up
      is reported apart);
   C. as B on 2 workers.
@@ -21,7 +22,7 @@ Printed: cases per second of each, and the CPU time per case summed over every p
 of each worker process, the store's size per case, and the load average before and after
 (the machine may be shared: a busy machine bends the wall-time figures, not the CPU ones).
 
-Run:  python benchmarks/sweep.py [--cases 200]      (about 40 s on an idle 2-core machine)
+Run:  python benchmarks/sweep.py [--cases 200]      (about 50 s on an idle 2-core machine)
 """
 
 from __future__ import annotations
@@ -129,15 +130,21 @@ def main():
     )
     folder = Path(tempfile.mkdtemp(prefix="railvib-bench-"))
     try:
-        t_a, cpu_a, rss_a = in_process(sweep, folder / "a.zarr")
-        print(
-            f"A. plain loop, this process   {t_a:7.2f} s  {n / t_a:6.2f} cases/s  CPU {1e3 * cpu_a / n:5.1f} ms/case"
-            f"  (CPU/wall {cpu_a / t_a:.2f} cores; peak RSS {rss_a / 2**20:.0f} MiB)"
-        )
-        wall, cpu, peak = {}, {}, {}
+
+        def loop(label: str, name: str):
+            t, c, rss = in_process(sweep, folder / name)
+            print(
+                f"{label} plain loop, this process   {t:7.2f} s  {n / t:6.2f} cases/s  CPU {1e3 * c / n:5.1f} ms/case"
+                f"  (CPU/wall {c / t:.2f} cores; peak RSS {rss / 2**20:.0f} MiB)"
+            )
+            return t, c, rss
+
+        first = loop("A.", "a.zarr")
+        wall, cpu, peak, parts = {}, {}, {}, {}
         for w in (1, 2):
             report, started, warmed, (client_cpu, worker_cpu) = on_dask(sweep, w, folder / f"{w}.zarr")
             cpu[w] = client_cpu + worker_cpu
+            parts[w] = (client_cpu, worker_cpu)
             wall[w] = report.seconds
             peak[w] = sorted(report.worker_peak_memory.values())
             print(
@@ -146,14 +153,21 @@ def main():
                 f"  ({report.tasks} tasks; cluster start {started:.1f} s,"
                 f" warm-up {warmed:.1f} s, not counted)"
             )
+        # the loop again: on a shared machine the load drifts; the baseline is the mean of both
+        again = loop("A'", "a2.zarr")
+        t_a, cpu_a, rss_a = ((x + y) / 2 for x, y in zip(first, again, strict=True))
         a = _files(folder / "a.zarr")
-        same = all(_files(folder / f"{w}.zarr") == a for w in (1, 2))
+        same = all(_files(folder / name) == a for name in ("1.zarr", "2.zarr", "a2.zarr"))
         size = sum(len(b) for b in a.values())
         print("stores A, B, C byte-identical:", "yes" if same else "NO")
         print()
         print(f"cases/s, 1 worker:               {n / wall[1]:.2f}")
         print(f"cases/s, 2 workers:              {n / wall[2]:.2f}")
         print(f"scaling 2 workers / 1 worker:    {wall[1] / wall[2]:.2f}x   (target >= 1.8x)")
+        # what the CPU allows on 2 idle cores: one worker is bound by its own core; two workers and
+        # the client share both cores (a load-independent guide, not a measurement of the scaling)
+        (c1, w1), (c2, w2) = parts[1], parts[2]
+        print(f"  (scaling the CPU times allow on {os.cpu_count()} idle cores: {max(w1, c1) / ((w2 + c2) / 2):.2f}x)")
         print(
             f"overhead vs the in-process loop: {100 * (wall[1] / t_a - 1):+.1f} % wall, "
             f"{100 * (cpu[1] / cpu_a - 1):+.1f} % CPU (1 worker); {100 * (cpu[2] / cpu_a - 1):+.1f} % CPU (2 workers)"
