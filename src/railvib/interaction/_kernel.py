@@ -21,6 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
+from railvib.contact.hertz import hertz_force_rate, hertz_point_force
+
 # columns of the output array
 F, UW, VW, UR, VR, US, VS, EPS, ROUGH, S, X = range(11)
 N_OUT = 11
@@ -200,9 +202,7 @@ def _step_gaps(
 def _rhs(uw, vw, ur, vr, us, vs, g, q):
     """Accelerations (paper eqs. 1–2); g = ε − r is the geometric gap input [m]; q the TwoDofRecord."""
     d = q.static_compression + ur - uw - g
-    f = 0.0
-    if d > 0.0:
-        f = q.hertz_constant * d * math.sqrt(d)
+    f = _point_force(d, q.hertz_constant)
     df = f - q.static_force
     pad = q.pad_stiffness * (ur - us) + q.pad_damping * (vr - vs)
     aw = (df - q.wheel_stiffness * uw - q.wheel_damping * vw) * q.inv_wheel_mass
@@ -223,12 +223,15 @@ def _acc_given_force(uw, vw, ur, vr, us, vs, f, q):
     )
 
 
+# the contact law compiled from contact/ (one definition): F(δ) and dF/dt
+_point_force = njit(cache=True, nogil=True, inline="always")(hertz_point_force)
+_hertz_rate = njit(cache=True, nogil=True, inline="always")(hertz_force_rate)
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _force_rate(d, vw, vr, gdot, kh):
-    """dF/dt = 1.5 K_H √δ δ̇ (0 out of contact)."""
-    if d <= 0.0:
-        return 0.0
-    return 1.5 * kh * math.sqrt(d) * (vr - vw - gdot)
+    """dF/dt = 1.5 K_H √δ δ̇ with δ̇ = v_r − v_w − ġ (0 out of contact)."""
+    return _hertz_rate(d, vr - vw - gdot, kh)
 
 
 @njit(cache=True, nogil=True)
@@ -410,9 +413,7 @@ def integrate(q, y0, n_out, n_sub, h, gi, out, stats):
             g0 = g_next
             step += 1
             d = q.static_compression + ur - uw - g0
-            f = 0.0
-            if d > 0.0:
-                f = kh * d * math.sqrt(d)
+            f = _point_force(d, kh)
             if not (f < bound and abs(uw) < 1.0 and abs(ur) < 1.0 and abs(vw) < 1.0e3):
                 _fail(stats, step * h, peak)
                 return io
@@ -1327,11 +1328,10 @@ def integrate_adaptive(q, y0, n_out, dt_out, rtol, atol_u, atol_v, h_init, featu
                 rough_dx,
                 use_rough,
             )
-            if dm > 0.0:
-                fm = kh * dm * math.sqrt(dm)
-                if fm > peak:
-                    peak = fm
-                    d_peak = dm
+            fm = _point_force(dm, kh)
+            if fm > peak:
+                peak = fm
+                d_peak = dm
         if f_new > peak:
             peak = f_new
             d_peak = d_new
@@ -1403,7 +1403,7 @@ def integrate_adaptive(q, y0, n_out, dt_out, rtol, atol_u, atol_v, h_init, featu
             for j in range(6):
                 out[io, UW + j] = _dense(rc, th, j)
             dl = d0 + out[io, UR] - out[io, UW] - go
-            out[io, F] = kh * dl * math.sqrt(dl) if dl > 0.0 else 0.0
+            out[io, F] = _point_force(dl, kh)
             _write_gaps(out, io, EPS, eo, ro, so, x_start)
             io += 1
         y0_ = z0
@@ -1446,9 +1446,7 @@ def integrate_adaptive(q, y0, n_out, dt_out, rtol, atol_u, atol_v, h_init, featu
 
 @njit(cache=True, nogil=True, inline="always")
 def _hertz(kh, d):
-    if d > 0.0:
-        return kh * d * math.sqrt(d)
-    return 0.0
+    return _point_force(d, kh)
 
 
 @njit(cache=True, nogil=True)
@@ -1465,7 +1463,7 @@ def _linear_rate(rec, z, f, gdot):
     if f <= 0.0:
         return 0.0
     d = (f / rec.hertz_constant) ** (2.0 / 3.0)
-    return 1.5 * rec.hertz_constant * math.sqrt(d) * (_dot(rec.cm, z) + rec.cn * (f - rec.static_force) - gdot)
+    return _hertz_rate(d, _dot(rec.cm, z) + rec.cn * (f - rec.static_force) - gdot, rec.hertz_constant)
 
 
 @njit(cache=True, nogil=True, inline="always")
