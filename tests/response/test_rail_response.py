@@ -347,3 +347,24 @@ def test_bad_inputs_steady_and_kernel(track):
         with pytest.raises(RailvibInputError) as err:
             call()
         assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("damping", ["hysteretic", "causal"])
+def test_fast_scheme_in_column_blocks_equals_direct_sum(track, damping, monkeypatch):
+    # a wide-band kernel has hundreds of rank columns: the fast scheme takes them in blocks;
+    # forced here to blocks of a few columns (the hysteretic tail column in the last one)
+    import railvib.response.moving as moving
+
+    t = np.arange(int(0.4 * FS)) / FS
+    force = np.stack([P * (1 + 0.25 * np.sin(2 * np.pi * 47 * t)), 0.8 * P * np.ones_like(t)])
+    force[0] += 2 * P * np.exp(-(((t - 0.2) / 5e-4) ** 2))
+    pos = np.stack([-4.0 + 20.0 * t, -7.0 + 20.0 * t])
+    sensors = np.array([-1.0, 0.7])
+    kernel = track_kernel(track, FS, damping, tolerance=TOL)
+    monkeypatch.setattr(moving, "_BLOCK_BYTES", 8.0 * 7 * 2 * t.size)  # about 7 columns a block
+    fast = rail_response(track, t, force, pos, sensors, kernel=kernel)
+    direct = rail_response(track, t, force, pos, sensors, kernel=kernel, method="direct")
+    assert kernel.rank > 14  # at least three blocks
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
+        scale = float(np.abs(direct[q]).max())
+        assert float(np.abs(fast[q] - direct[q]).max()) <= 10 * TOL * scale

@@ -58,6 +58,7 @@ __all__ = ["rail_response", "convolve_loads"]
 
 _MAX_EXTENSION = 10.0  # [s] longest steady extrapolation before/after the record
 _FFT_WORKERS = 2  # threads of the FFTs over the rank columns (results identical to one thread)
+_BLOCK_BYTES = 256e6  # [bytes] largest (time x rank columns) array of the fast scheme
 
 
 def _check_time(time):
@@ -222,26 +223,40 @@ def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, meth
     lags = np.where(lags < (m + 1) // 2, lags, lags - m) * step
     n_bins_full = (dec * m) // 2 + 1
     n_use = min(m // 2 + 1, int(np.ceil(kernel.stop_frequency * m * step)) + 2)  # nothing above f_stop
-    spectra = {}
-    for q in quantities:
-        b = np.zeros((m, n_cols))
-        tq = kernel.temporal[q]
-        b[: n_pos + 1, :rank] = tq[:, kernel.n_acausal + dec * np.arange(n_pos + 1)].T
-        if n_neg:
-            b[m - n_neg :, :rank] = tq[:, kernel.n_acausal - dec * np.arange(n_neg, 0, -1)].T
-        if tail.size:
-            b[:, rank] = -_tail_time(lags, kernel.tail_time_constant, orders[q])
-        spectra[q] = sfft.rfft(b, axis=0, workers=_FFT_WORKERS)[:n_use]
+    # The rank columns in blocks of at most _BLOCK_BYTES per (time x column) array, so that a long
+    # record with a wide-band kernel (hundreds of columns) holds a few blocks, not the whole table.
+    width = max(1, min(n_cols, int(_BLOCK_BYTES // (8 * m))))
+    acc = {q: np.zeros((sensors.size, n_use), dtype=complex) for q in quantities}
+    for c0 in range(0, n_cols, width):
+        c1 = min(c0 + width, n_cols)
+        cols = np.arange(c0, min(c1, rank))  # rank columns of this block; the tail is column `rank`
+        spectra = {}
+        for q in quantities:
+            b = np.zeros((m, c1 - c0))
+            tq = kernel.temporal[q][cols]
+            b[: n_pos + 1, : cols.size] = tq[:, kernel.n_acausal + dec * np.arange(n_pos + 1)].T
+            if n_neg:
+                b[m - n_neg :, : cols.size] = tq[:, kernel.n_acausal - dec * np.arange(n_neg, 0, -1)].T
+            if c1 > rank:
+                b[:, cols.size] = -_tail_time(lags, kernel.tail_time_constant, orders[q])
+            spectra[q] = sfft.rfft(b, axis=0, workers=_FFT_WORKERS)[:n_use]
+            del b
+        spatial = np.ascontiguousarray(kernel.spatial[:, c0 : min(c1, rank)])
+        tail_block = tail if c1 > rank else np.zeros(0)
+        g = np.zeros((m, c1 - c0))  # zero-padded to the FFT length once (no copy per transform)
+        for s, xs in enumerate(sensors):
+            g[:n_time] = 0.0
+            _numba.project_loads(float(xs), load_x, force, x0, kernel.x_step, spatial, tail_block, g)
+            gs = sfft.rfft(g, axis=0, workers=_FFT_WORKERS)[:n_use]
+            for q in quantities:
+                acc[q][s] += np.einsum("fr,fr->f", gs, spectra[q])
+            del gs
+        del g, spectra
+    y = np.zeros(n_bins_full, dtype=complex)
     for q in quantities:
         out[q] = np.empty((sensors.size, n_full))
-    g = np.zeros((m, n_cols))  # zero-padded to the FFT length once (no copy per transform)
-    y = np.zeros(n_bins_full, dtype=complex)
-    for s, xs in enumerate(sensors):
-        g[:n_time] = 0.0
-        _numba.project_loads(float(xs), load_x, force, x0, kernel.x_step, kernel.spatial, tail, g)
-        gs = sfft.rfft(g, axis=0, workers=_FFT_WORKERS)[:n_use]
-        for q in quantities:
-            y[:n_use] = np.einsum("fr,fr->f", gs, spectra[q]) * dec
+        for s in range(sensors.size):
+            y[:n_use] = acc[q][s] * dec
             out[q][s] = -step * sfft.irfft(y, n=dec * m, workers=1)[:n_full]
     return out
 
