@@ -226,7 +226,7 @@ def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, meth
     # The rank columns in blocks of at most _BLOCK_BYTES per (time x column) array, so that a long
     # record with a wide-band kernel (hundreds of columns) holds a few blocks, not the whole table.
     width = max(1, min(n_cols, int(_BLOCK_BYTES // (8 * m))))
-    acc = {q: np.zeros((sensors.size, n_use), dtype=complex) for q in quantities}
+    summed = {q: np.zeros((sensors.size, n_use), dtype=complex) for q in quantities}
     for c0 in range(0, n_cols, width):
         c1 = min(c0 + width, n_cols)
         cols = np.arange(c0, min(c1, rank))  # rank columns of this block; the tail is column `rank`
@@ -249,14 +249,14 @@ def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, meth
             _numba.project_loads(float(xs), load_x, force, x0, kernel.x_step, spatial, tail_block, g)
             gs = sfft.rfft(g, axis=0, workers=_FFT_WORKERS)[:n_use]
             for q in quantities:
-                acc[q][s] += np.einsum("fr,fr->f", gs, spectra[q])
+                summed[q][s] += np.einsum("fr,fr->f", gs, spectra[q])
             del gs
         del g, spectra
     y = np.zeros(n_bins_full, dtype=complex)
     for q in quantities:
         out[q] = np.empty((sensors.size, n_full))
         for s in range(sensors.size):
-            y[:n_use] = acc[q][s] * dec
+            y[:n_use] = summed[q][s] * dec
             out[q][s] = -step * sfft.irfft(y, n=dec * m, workers=1)[:n_full]
     return out
 
