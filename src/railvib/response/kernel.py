@@ -131,6 +131,9 @@ _MAX_DURATION = 16.0  # [s] no DFT period beyond half of it: a kernel that has n
 _MEMORY_BUDGET = 2.0e9  # [bytes] largest subset table of the SVD (refused beyond, with the reason; 1.2 GB: 5 kHz Timoshenko at 51.2 kHz)
 _SVD_KX = 1.0  # spacing of the SVD's distance subset, in units of the shortest wave's 1/k
 _MEDIUM_KX = 0.5  # spacing of the exactly computed spatial factors, in the same units
+#: Revision of the build algorithm, part of the disk-cache key: a changed build (other grids,
+#: other bits) does not reuse kernels an older one stored under the same version number.
+_BUILD_REVISION = 2
 
 
 def butterworth(f, corner, order=_CAUSAL_ORDER):
@@ -464,7 +467,8 @@ class _Spec:
     def disk_key(self) -> str:
         from railvib.response.cache import cache_key
 
-        return cache_key({**{k: getattr(self, k) for k in self.__dataclass_fields__}, "railvib": _version()})
+        fields = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        return cache_key({**fields, "railvib": _version(), "build": _BUILD_REVISION})
 
 
 def _version() -> str:
