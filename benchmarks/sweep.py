@@ -23,6 +23,8 @@ of each worker process, the store's size per case, and the load average before a
 (the machine may be shared: a busy machine bends the wall-time figures, not the CPU ones).
 
 Run:  python benchmarks/sweep.py [--cases 200]      (about 50 s on an idle 2-core machine)
+      python benchmarks/sweep.py --cases 40 --coaches 8   (whole 8-coach trains: cases of about
+                                                         half a second, as real data sets hold)
 """
 
 from __future__ import annotations
@@ -38,11 +40,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def cases_sweep(n: int):
+def cases_sweep(n: int, coaches: int = 1):
     from railvib.datasets import parse_sweep
 
     path = ROOT / "examples" / "sweep" / "flat_sweep.toml"
     data = tomllib.loads(path.read_text())
+    if coaches > 1:  # a whole train per case: the same coach `coaches` times
+        data["scenario"]["train"]["vehicles"] = data["scenario"]["train"]["vehicles"] * coaches
     # n cases: the grid of 5 speeds x ceil(n / 5) flat lengths, cut to n
     data["samples"] = -(-n // 5)
     sweep = parse_sweep(data, path.parent)
@@ -121,12 +125,14 @@ def main():
 
     p = argparse.ArgumentParser()
     p.add_argument("--cases", type=int, default=200)
+    p.add_argument("--coaches", type=int, default=1, help="coaches per case's train (the example has 1)")
     args = p.parse_args()
     load0 = os.getloadavg()
-    sweep = cases_sweep(args.cases)
+    sweep = cases_sweep(args.cases, args.coaches)
     n = len(sweep.cases)
     print(
-        f"{n} cases of examples/sweep/flat_sweep.toml; load average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}"
+        f"{n} cases of examples/sweep/flat_sweep.toml ({args.coaches} coach(es) a train);"
+        f" load average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}"
     )
     folder = Path(tempfile.mkdtemp(prefix="railvib-bench-"))
     try:
