@@ -17,7 +17,7 @@ from railvib.detection.explain import explain_away
 from railvib.detection.sizing import flat_length, impact_table
 from railvib.detection.synthetic import passage_record
 from railvib.irregularity import FreshFlat
-from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
+from railvib.passage import SamplingOptions, Train, simulate_passage
 from railvib.sensors.axles import quasi_static_signal
 from railvib.vehicle import manchester_benchmark
 
@@ -38,9 +38,8 @@ def _passage(track, speed_kmh, flat_axle=None, length=0.04, coaches=1):
         speed_kmh / 3.6,
         SENSORS,
         quantities=("displacement", "acceleration"),
-        model=ModelOptions(profile="paper"),
         sampling=SamplingOptions(output_step=2e-4, lead_in=12.0, lead_out=5.0),
-    )  # the model the detector is calibrated on
+    )  # the default profile, as `railvib run` simulates
     return ds
 
 
@@ -139,8 +138,8 @@ def test_detect_sizes_a_flat_it_has_not_seen(flat_record, tmp_path, monkeypatch)
     monkeypatch.setenv("RAILVIB_CACHE_DIR", str(tmp_path))
     ds, rec = flat_record
     grid = {
-        "length_mm": (10.0, 30.0, 60.0, 100.0),
-        "speed_kmh": (70.0, 110.0),
+        "length_mm": (10.0, 20.0, 30.0, 50.0, 70.0, 100.0),
+        "speed_kmh": (80.0, 100.0),  # the amplitude is not monotone in speed: 20 km/h steps
         "body_mass": (32000.0,),
         "distance": (-0.6, -0.3, 0.0, 0.3, 0.6),
     }
@@ -161,7 +160,7 @@ def test_cli_detect_writes_the_table_and_figure(flat_record, tmp_path, monkeypat
     track.write_text('[track]\npreset = "mpe2017"\n')
     out, fig = tmp_path / "result.csv", tmp_path / "det.png"
     with pytest.raises(SystemExit) as exc:
-        main(["detect", str(path), "-o", str(out), "--plot", str(fig), "--track", str(track)])
+        main(["detect", str(path), "-o", str(out), "--plot", str(fig), "--track", str(track), "--grid", "coarse"])
     assert exc.value.code in (0, None)
     import pandas as pd
 

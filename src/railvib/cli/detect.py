@@ -31,11 +31,17 @@ def detect_cmd(
     threshold: float | None = typer.Option(
         None, "--threshold", help="Decision threshold on the score [-]; default the calibrated one."
     ),
+    grid: str = typer.Option(
+        "default", "--grid", help="Sizing table: default (420 passages, built once) | coarse (48, a quick look)."
+    ),
 ) -> None:
     """Find the axles, the speed and the flat wheels of a passage; size the flats."""
+    from railvib._validation import check_choice
     from railvib.detection import detect, read_record
+    from railvib.detection.sizing import GRIDS
     from railvib.io.atomic import check_output_path
 
+    check_choice("--grid", grid, ("default", "coarse"))
     check_output_path(output, "--output", (".csv",))
     if plot is not None:
         check_output_path(plot, "--plot", (".png", ".pdf", ".svg"))
@@ -45,7 +51,7 @@ def detect_cmd(
 
         trk = load_track_file(track).build()
     rec = read_record(record)
-    result = detect(rec, track=trk, threshold=threshold)
+    result = detect(rec, track=trk, threshold=threshold, table_grid=GRIDS[grid])
     result.to_csv(output)
     if plot is not None:
         import matplotlib

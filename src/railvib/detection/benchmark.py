@@ -4,16 +4,18 @@ Two disjoint sets of random passages (other seeds, other tracks, other speed dra
 noise): the **calibration** set fixes the threshold at a stated false-alarm rate per healthy
 wheel; the **evaluation** set measures detection rate by flat-length bin, false alarms per
 healthy wheel, wrong-axle rate, flat-length error and the ROC curve. The detector sees only the
-records (:func:`railvib.detection.synthetic.passage_record`); the truth is kept apart.
+records (written as ``railvib run --record`` writes them: :func:`simulate_case`); the truth is
+kept apart.
 
 Case parameters (per passage, seeded): 1–2 Manchester coaches with the body mass from empty to
 laden (16–48 t); speed 30–160 km/h; track a preset (calibration: ``mpe2017``; evaluation:
 ``thompson2009``) with pad and ballast stiffness and loss factors scaled by 0.7–1.4 (bending
 stiffness and masses ±10 %); random rail roughness (one-third-octave spectrum, level drawn per
 case); in 60 % of passages one flat (fresh or rounded, 10–100 mm, random tread position) on a
-random axle; white sensor noise with a density drawn per case (the evaluation range is wider
-and higher). Records at 5 kHz (the continuous track model is valid to 500 Hz; the impact band
-is 80 Hz–2 kHz). Layout: six rail accelerometers 0.6 m apart (3.6 m, more than one wheel
+random axle; sensor noise (white plus 1/f) with a density drawn per case (the evaluation range
+is wider and higher). Passages on the default model profile; records at 5 kHz through the
+default acquisition chain (6th-order anti-alias at 2 kHz, 24-bit ADC; the impact band is
+80 Hz–2 kHz). Layout: six rail accelerometers 0.6 m apart (3.6 m, more than one wheel
 circumference, so every flat strikes near one), two displacement transducers, an axle counter.
 """
 
@@ -93,11 +95,35 @@ def case_track(case):
     return replace(base, **{k: getattr(base, k) * f for k, f in case["track_scale"].items()})
 
 
-def simulate_case(case, output_step=2e-4):
-    """One labelled passage: (record, truth)."""
-    from railvib.detection.synthetic import passage_record
+#: The data-acquisition card of every benchmark record (``railvib run --record``'s default chain).
+SAMPLE_RATE = 5000.0
+
+
+def case_sensors(case):
+    """The case's wayside site: :class:`railvib.sensors.models.Sensor` objects and the counter."""
+    from railvib.sensors.models import AxleCounter, Sensor
+
+    acc = [
+        Sensor(f"A{i + 1}", "accelerometer", float(x), noise_density=case["noise_accel"])
+        for i, x in enumerate(_ACCEL_X)
+    ]
+    disp = [
+        Sensor(f"D{i + 1}", "displacement", float(x), "rail_displacement", noise_density=case["noise_disp"])
+        for i, x in enumerate(_DISP_X)
+    ]
+    return [*acc, *disp, AxleCounter("AC", _COUNTER_X)]
+
+
+def simulate_case(case):
+    """One labelled passage: (record, truth), the record written as ``railvib run --record`` does.
+
+    The passage is simulated with the default model profile and measured by the site's sensors
+    through the record chain of :func:`railvib.sensors.models.measure` (transducer response,
+    noise, anti-alias filter, ADC).
+    """
     from railvib.irregularity import FreshFlat, RailRoughness, RoundedFlat
-    from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
+    from railvib.passage import SamplingOptions, Train, simulate_passage
+    from railvib.sensors.models import Acquisition, measure
     from railvib.vehicle import manchester_benchmark
 
     coach = replace(manchester_benchmark(), body_mass=case["body_mass"])
@@ -120,21 +146,15 @@ def simulate_case(case, output_step=2e-4):
         sensors,
         quantities=("displacement", "acceleration"),
         rail_roughness=rough,
-        model=ModelOptions(profile="paper"),
-        sampling=SamplingOptions(output_step=output_step, lead_in=14.0, lead_out=6.0),
+        sampling=SamplingOptions(output_step=1.0 / SAMPLE_RATE, lead_in=14.0, lead_out=6.0),
     )
-    # the accelerometers record acceleration, the transducers displacement
-    acc = ds.isel(sensor=slice(0, _ACCEL_X.size)).drop_vars("rail_displacement")
-    disp = ds.isel(sensor=slice(_ACCEL_X.size, None)).drop_vars("rail_acceleration")
-    rec_a, truth = passage_record(
-        acc, {"rail_acceleration": case["noise_accel"]}, seed=case["noise_seed"], counter_position=_COUNTER_X
-    )
-    rec_d, _ = passage_record(disp, {"rail_displacement": case["noise_disp"]}, seed=case["noise_seed"] + 1)
-    import xarray as xr
-
-    rec = xr.concat([rec_a.drop_vars("axle_counter_time"), rec_d], dim="channel")
-    rec["axle_counter_time"] = rec_a["axle_counter_time"]
-    rec.attrs = dict(rec_a.attrs)
+    rec = measure(ds, case_sensors(case), Acquisition(sample_rate=SAMPLE_RATE, seed=case["noise_seed"] % 2**31))
+    truth = {
+        "flat_axles": [case["flat_axle"]] if case["flat_axle"] else [],
+        "flat_length": [case["flat_length"]] if case["flat_axle"] else [],
+        "flat_kind": [case["flat_kind"]] if case["flat_axle"] else [],
+        "speed": case["speed"],
+    }
     return rec, truth
 
 
@@ -192,11 +212,20 @@ def _detect_case(case):
     }
 
 
-def _build_table(preset, sample_rate, grid):
+def _anti_alias():
+    """The anti-alias filter of the benchmark's records (the default acquisition card's)."""
+    from railvib.detection.sizing import AntiAlias
+    from railvib.sensors.models import Acquisition
+
+    acq = Acquisition(sample_rate=SAMPLE_RATE)
+    return AntiAlias(acq.anti_alias_order, acq.corner(SAMPLE_RATE))
+
+
+def _table(preset, grid):
     from railvib.detection.sizing import impact_table
     from railvib.track.presets import get_track_preset
 
-    impact_table(get_track_preset(preset), sample_rate, "rail_acceleration", grid)
+    return impact_table(get_track_preset(preset), SAMPLE_RATE, "rail_acceleration", grid, anti_alias=_anti_alias())
 
 
 def _run_cases(cases, workers, tick):
@@ -255,7 +284,7 @@ def run_benchmark(size="small", seed=0, false_alarm_rate=0.005, progress=None, t
         from concurrent.futures import ProcessPoolExecutor
 
         tables = ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
-        table_job = tables.submit(_build_table, "thompson2009", 1.0 / 2e-4, table_grid)
+        table_job = tables.submit(_table, "thompson2009", table_grid)
     for role, n in (("calibration", n_cal), ("evaluation", n_eval)):
         cases = make_cases(BenchmarkConfig(role, n, seed))
         sets[role] = _run_cases(
@@ -291,7 +320,7 @@ def run_benchmark(size="small", seed=0, false_alarm_rate=0.005, progress=None, t
 
 
 def _metrics(results, threshold, table_grid):
-    from railvib.detection.sizing import flat_length, impact_table
+    from railvib.detection.sizing import flat_length
 
     det, fa, healthy, wrong = _evaluate_scores(results, threshold)
     flats = [(c, r) for c, r in results if c["flat_axle"]]
@@ -305,17 +334,13 @@ def _metrics(results, threshold, table_grid):
     speed_err = [np.median(np.abs(r["speed"] - c["speed"]) / c["speed"]) for c, r in results if not r["failed"]]
     # sizing of the detected flats on the table of the case's track preset (its perturbation
     # unknown to the detector, as on a real line)
-    from railvib.track.presets import get_track_preset
-
     errs = []
     for (c, r), hit in zip(flats, det):
         if not hit:
             continue
         j = c["flat_axle"] - 1
         d = r["detection"]
-        table = impact_table(
-            get_track_preset(c["track"]), float(r["record"].attrs["sample_rate"]), "rail_acceleration", table_grid
-        )
+        table = _table(c["track"], table_grid)
         est = flat_length(table, d.impact_amplitude[j], d.speed[j], float(np.median(table.load)), d.impact_distance[j])
         errs.append((c["flat_length"] * 1e3, est * 1e3, c["flat_kind"]))
     errs = np.array([(a, b) for a, b, _ in errs]) if errs else np.zeros((0, 2))

@@ -10,7 +10,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["revolution_period", "explain_away"]
+__all__ = ["revolution_period", "explain_away", "distant_events", "LOCAL_CONTRAST", "FAR_DISTANCE"]
+
+#: Channels at least this far [m] from the one that saw an event best judge whether it is local.
+FAR_DISTANCE = 1.2
+#: Smallest ratio of the event's envelope at its channel to the weakest far channel's for a local
+#: impact [-]. An impact's near field (the evanescent wave of the beam on elastic foundation,
+#: Hetényi) decays within a metre, so a local impact is several times stronger at its channel
+#: than 1.2 m away; a wave from a wheel striking 10–20 m away arrives as a propagating wave
+#: that decays by a few dB over the whole array (measured 1.25–1.5 over 3 m on the default
+#: profile's tracks, against 2.9 for a local impact midway between channels).
+LOCAL_CONTRAST = 2.0
 
 #: Range of wheel rolling radii [m] searched for the revolution period (wheels 760–1040 mm).
 RADIUS_RANGE = (0.38, 0.52)
@@ -106,4 +116,42 @@ def explain_away(ratio, peak_time, periods, strong=STRONG_RATIO, tolerance=0.002
             dt = np.abs(peak_time[a] - t_best[b] - k * periods[b])
             hit = weaker & np.isfinite(dt) & (dt <= tolerance + 5e-4 * np.abs(k)) & (np.abs(k) <= revolutions)
             out[a] |= hit
+    return out
+
+
+def distant_events(normed, positions, sample_rate, peak_time, channel, halfwidth=0.005):
+    """Which (axle) events came from afar: their channel saw them less than
+    :data:`LOCAL_CONTRAST` times the weakest channel :data:`FAR_DISTANCE` or more away.
+
+    Parameters
+    ----------
+    normed : numpy.ndarray
+        ``(channel, time)`` impact envelopes, each normalised by its median [-].
+    positions : numpy.ndarray
+        Channel positions [m].
+    sample_rate : float
+        [Hz].
+    peak_time : numpy.ndarray
+        Event time per axle [s] (NaN: none).
+    channel : numpy.ndarray
+        Index of the channel that saw each event.
+    halfwidth : float
+        Half-width [s] of the window in which each channel's envelope maximum is taken.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool per axle; False where no channel is far enough to tell.
+    """
+    positions = np.asarray(positions, dtype=float)
+    n_c, n_t = normed.shape
+    h = int(round(halfwidth * sample_rate))
+    out = np.zeros(len(peak_time), dtype=bool)
+    for j, (t, c) in enumerate(zip(peak_time, channel)):
+        far = np.abs(positions - positions[c]) >= FAR_DISTANCE
+        if not np.isfinite(t) or not far.any():
+            continue
+        i = int(round(t * sample_rate))
+        seg = normed[:, max(0, i - h) : min(n_t, i + h + 1)].max(axis=1)
+        out[j] = seg[c] < LOCAL_CONTRAST * seg[far].min()
     return out

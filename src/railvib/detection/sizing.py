@@ -20,14 +20,35 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ImpactTable", "impact_table", "flat_length", "DEFAULT_GRID", "TINY_GRID", "cache_dir"]
+__all__ = [
+    "ImpactTable",
+    "AntiAlias",
+    "impact_table",
+    "flat_length",
+    "DEFAULT_GRID",
+    "COARSE_GRID",
+    "TINY_GRID",
+    "GRIDS",
+    "cache_dir",
+]
 
+_DISTANCES = tuple(float(d) for d in np.round(np.arange(-0.6, 0.601, 0.2), 3))
 #: Table grid: flat length [mm], speed [km/h], coach body mass [kg] (empty to laden), distance [m].
+#: The impact amplitude is far from monotone in speed (the wheel leaves the rail above a
+#: flat-dependent speed), hence 10 km/h steps; in length it bends (``A ∝ L^1.6`` below 40 mm,
+#: ``L^0.5`` above at 90 km/h), hence 5–20 mm steps.
 DEFAULT_GRID = {
-    "length_mm": (10.0, 20.0, 35.0, 60.0, 100.0),
-    "speed_kmh": (30.0, 70.0, 115.0, 160.0),
+    "length_mm": (10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 80.0, 100.0),
+    "speed_kmh": tuple(float(v) for v in range(30, 161, 10)),
     "body_mass": (16000.0, 32000.0, 48000.0),
-    "distance": tuple(np.round(np.arange(-0.6, 0.601, 0.2), 3)),
+    "distance": _DISTANCES,
+}
+#: A quick look (48 passages, one load, 20 km/h steps): ``railvib detect --grid coarse``.
+COARSE_GRID = {
+    "length_mm": (10.0, 20.0, 30.0, 45.0, 65.0, 100.0),
+    "speed_kmh": tuple(float(v) for v in range(30, 171, 20)),
+    "body_mass": (32000.0,),
+    "distance": _DISTANCES,
 }
 #: A coarse grid for tests and the CI-size benchmark.
 TINY_GRID = {
@@ -37,7 +58,17 @@ TINY_GRID = {
     "distance": (-0.6, -0.3, 0.0, 0.3, 0.6),
 }
 
-_RESPONSE = {"rail_displacement": "displacement", "rail_velocity": "velocity", "rail_acceleration": "acceleration"}
+#: Named grids (``railvib detect --grid``).
+GRIDS = {"default": DEFAULT_GRID, "coarse": COARSE_GRID, "tiny": TINY_GRID}
+
+#: Record quantity -> the passage's simulated quantity.
+_RESPONSE = {
+    "rail_displacement": "displacement",
+    "rail_velocity": "velocity",
+    "rail_acceleration": "acceleration",
+    "rail_foot_bending_strain": "foot_bending_strain",
+    "rail_web_shear_strain": "web_shear_strain",
+}
 
 
 def cache_dir() -> Path:
@@ -78,7 +109,33 @@ class ImpactTable:
     quantity: str
 
 
-def _key(track, sample_rate, quantity, grid) -> str:
+@dataclass(frozen=True)
+class AntiAlias:
+    """The record's anti-alias low-pass (Butterworth ``order``, −3 dB ``corner`` [Hz]); order 0: none.
+
+    The impact band reaches up to the anti-alias corner (0.4 fs by default), so the table's
+    simulated channels go through the same filter as the record's
+    (:func:`railvib.sensors.models.sensor_response`).
+    """
+
+    order: int = 0
+    corner: float | None = None
+
+    @classmethod
+    def of_record(cls, record) -> AntiAlias:
+        """The filter a record states in its attributes (``anti_alias_order``, ``anti_alias_corner``)."""
+        order = int(record.attrs.get("anti_alias_order", 0) or 0)
+        corner = record.attrs.get("anti_alias_corner")
+        return cls(order, None if corner is None or order == 0 else float(corner))
+
+
+def _profile_dict(profile) -> dict:
+    from railvib.profiles import get_profile
+
+    return get_profile(profile).as_dict()
+
+
+def _key(track, sample_rate, quantity, grid, profile, anti_alias) -> str:
     from railvib import __version__
     from railvib.detection.features import IMPACT_BAND
 
@@ -90,6 +147,8 @@ def _key(track, sample_rate, quantity, grid) -> str:
             quantity,
             {k: list(v) for k, v in grid.items()},
             list(IMPACT_BAND),
+            _profile_dict(profile),
+            [anti_alias.order, anti_alias.corner],
             __version__,
         ],
         sort_keys=True,
@@ -99,7 +158,15 @@ def _key(track, sample_rate, quantity, grid) -> str:
 
 
 def impact_table(
-    track, sample_rate, quantity="rail_acceleration", grid=None, *, cache=True, progress=None
+    track,
+    sample_rate,
+    quantity="rail_acceleration",
+    grid=None,
+    *,
+    profile="default",
+    anti_alias: AntiAlias | None = None,
+    cache=True,
+    progress=None,
 ) -> ImpactTable:
     """The impact-amplitude table of a track, built by simulation (cached).
 
@@ -113,6 +180,10 @@ def impact_table(
         Record quantity of the channels to size from.
     grid : dict, optional
         :data:`DEFAULT_GRID` by default.
+    profile : str or railvib.profiles.ModelProfile
+        Model profile of the simulations (the one that made the record; part of the cache key).
+    anti_alias : AntiAlias
+        The record's anti-alias filter, applied to the simulated channels.
     cache : bool
         Read and write the on-disk cache (:func:`cache_dir`).
     progress : callable, optional
@@ -132,13 +203,14 @@ def impact_table(
     from railvib._validation import RailvibInputError
 
     grid = DEFAULT_GRID if grid is None else grid
+    anti_alias = AntiAlias() if anti_alias is None else anti_alias
     if quantity not in _RESPONSE:
         raise RailvibInputError("quantity", quantity, "one of " + ", ".join(_RESPONSE))
-    path = cache_dir() / f"impact_{_key(track, sample_rate, quantity, grid)}.npz"
+    path = cache_dir() / f"impact_{_key(track, sample_rate, quantity, grid, profile, anti_alias)}.npz"
     if cache and path.exists():
         z = np.load(path)
         return ImpactTable(z["length"], z["speed"], z["load"], z["distance"], z["amplitude"], quantity)
-    table = _build(track, sample_rate, quantity, grid, progress)
+    table = _build(track, sample_rate, quantity, grid, profile, anti_alias, progress)
     if cache:
         from railvib.io import atomic_path
 
@@ -156,11 +228,15 @@ def impact_table(
     return table
 
 
-def _build(track, sample_rate, quantity, grid, progress):
+def _build(track, sample_rate, quantity, grid, profile, anti_alias, progress):
     from railvib.detection.features import impact_envelope
     from railvib.irregularity import FreshFlat
     from railvib.passage import ExecutionOptions, ModelOptions, SamplingOptions, Train, simulate_passage
+    from railvib.sensors.models import Acquisition, Sensor, sensor_response
     from railvib.vehicle import manchester_benchmark
+
+    chain = Acquisition(adc_bits=None, anti_alias_order=anti_alias.order, anti_alias_corner=anti_alias.corner)
+    ideal = Sensor("table", "ideal", 0.0, quantity)
 
     base = manchester_benchmark()
     lengths = np.asarray(grid["length_mm"]) * 1e-3
@@ -175,7 +251,8 @@ def _build(track, sample_rate, quantity, grid, progress):
     loads = np.zeros(masses.size)
     total, done = amp[..., 0].size, 0
     dt = 1.0 / sample_rate
-    w = 0.6
+    # the whole impact (its envelope peaks ms after it) and no other: impacts are 2.9 m apart
+    w = 1.0
     for k, m in enumerate(masses):
         coach = replace(base, body_mass=float(m))
         loads[k] = coach.static_wheel_load
@@ -184,18 +261,17 @@ def _build(track, sample_rate, quantity, grid, progress):
             flat = FreshFlat(float(L), position=float(np.mod(x_imp - x0, circ)))
             train = Train((coach,), {0: (flat,)})
             for j, v in enumerate(speeds):
-                # the model the detector is calibrated on
                 ds = simulate_passage(
                     track,
                     train,
                     float(v),
                     sensors,
                     quantities=(_RESPONSE[quantity],),
-                    model=ModelOptions(profile="paper"),
+                    model=ModelOptions(profile=profile),
                     sampling=SamplingOptions(output_step=dt, lead_in=lead_in, lead_out=lead_out),
                     execution=ExecutionOptions(workers=1),
                 )
-                sig = ds[quantity].values
+                sig = np.array([sensor_response(row, sample_rate, ideal, chain) for row in ds[quantity].values])
                 env = impact_envelope(sig, sample_rate)
                 xa = ds["contact_position"].values[0]
                 for s in range(d.size):
