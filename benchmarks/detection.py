@@ -2,7 +2,7 @@
 
 The record: 8 Manchester coaches at 100 km/h over mpe2017 with rail roughness, two flats,
 the benchmark layout of railvib.detection.benchmark (six accelerometers, two displacement
-transducers, an axle counter), 10 kHz. Timed, once the sizing table exists (it is built and
+transducers, an axle counter), 5 kHz, written through the record chain of ``railvib run --record``. Timed, once the sizing table exists (it is built and
 cached before the timing):
 
   A. detect(record) — axles, speed, features, explaining away, decision and sizing;

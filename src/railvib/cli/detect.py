@@ -75,10 +75,12 @@ def detect_cmd(
 @detection_app.command("benchmark")
 @interruptible
 def benchmark_cmd(
-    size: str = typer.Option("small", "--size", help="tiny | small | full (passages in the two sets)."),
+    size: str = typer.Option(
+        "small", "--size", help="tiny | small | full | large (6+8, 12+24, 50+75, 150+250 passages in the two sets)."
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed of the calibration and evaluation sets."),
     false_alarm_rate: float = typer.Option(
-        0.005, "--false-alarm-rate", help="Target false alarms per healthy wheel [-]."
+        0.01, "--false-alarm-rate", help="Target false alarms per healthy wheel [-] (the issue's 1 %)."
     ),
     output_dir: Path = typer.Option(
         Path("."), "--output-dir", help="Folder for detection_benchmark.json/.md and figures."

@@ -31,7 +31,7 @@ __all__ = ["BenchmarkConfig", "make_cases", "simulate_case", "run_benchmark", "L
 #: Flat-length bins of the report [mm].
 LENGTH_BINS_MM = (10.0, 20.0, 30.0, 50.0, 100.0)
 #: Sizes: passages in the calibration and evaluation sets.
-SIZES = {"tiny": (6, 8), "small": (12, 24), "full": (50, 75)}
+SIZES = {"tiny": (6, 8), "small": (12, 24), "full": (50, 75), "large": (150, 250)}
 
 _ACCEL_X = 10.0 + 0.6 * np.arange(6)
 _DISP_X = np.array([10.3, 12.7])
@@ -250,7 +250,7 @@ def _run_cases(cases, workers, tick):
     return out
 
 
-def run_benchmark(size="small", seed=0, false_alarm_rate=0.005, progress=None, table_grid=None, workers=1):
+def run_benchmark(size="small", seed=0, false_alarm_rate=0.01, progress=None, table_grid=None, workers=1):
     """Calibrate on one set, evaluate on the other; returns a dict of metrics and raw results.
 
     Parameters
@@ -343,6 +343,7 @@ def _metrics(results, threshold, table_grid):
         table = _table(c["track"], table_grid)
         est = flat_length(table, d.impact_amplitude[j], d.speed[j], float(np.median(table.load)), d.impact_distance[j])
         errs.append((c["flat_length"] * 1e3, est * 1e3, c["flat_kind"]))
+    kinds = np.array([k for _, _, k in errs])
     errs = np.array([(a, b) for a, b, _ in errs]) if errs else np.zeros((0, 2))
     # ROC over thresholds
     thr = np.unique(np.concatenate([r["score"] for _, r in results] + [[threshold]]))
@@ -350,8 +351,21 @@ def _metrics(results, threshold, table_grid):
     for t in thr:
         d_, fa_, h_, _ = _evaluate_scores(results, t)
         roc.append((fa_ / max(h_, 1), float(d_.mean()) if d_.size else float("nan")))
-    big = errs[errs[:, 0] >= 30] if errs.size else errs
+    big_sel = errs[:, 0] >= 30 if errs.size else np.zeros(0, dtype=bool)
+    big = errs[big_sel]
     rel = np.abs(big[:, 1] - big[:, 0]) / big[:, 0] if big.size else np.zeros(0)
+    # the table is of fresh flats: a rounded flat of the same length strikes more softly
+    by_kind = {}
+    for kind in ("fresh_flat", "rounded_flat"):
+        r_k = rel[kinds[big_sel] == kind] if rel.size else rel
+        by_kind[kind] = {
+            "median": float(np.median(r_k)) if r_k.size else float("nan"),
+            "p90": float(np.quantile(r_k, 0.9)) if r_k.size else float("nan"),
+            "signed_median": float(np.median((big[kinds[big_sel] == kind, 1] / big[kinds[big_sel] == kind, 0]) - 1))
+            if r_k.size
+            else float("nan"),
+            "n": int(r_k.size),
+        }
     n_det = int(det.sum())
     return {
         "detection_by_bin": bins,
@@ -363,6 +377,7 @@ def _metrics(results, threshold, table_grid):
         "length_error_median_30plus": float(np.median(rel)) if rel.size else float("nan"),
         "length_error_p90_30plus": float(np.quantile(rel, 0.9)) if rel.size else float("nan"),
         "length_pairs_mm": errs.tolist(),
+        "length_error_30plus_by_kind": by_kind,
         "speed_error_median": float(np.median(speed_err)) if speed_err else float("nan"),
         "detector_failures": int(sum(r["failed"] for _, r in results)),
         "roc": roc,
