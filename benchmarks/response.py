@@ -174,7 +174,7 @@ def _issue9_child(spec: str) -> None:
         )
         out.update(wall=time.perf_counter() - t0, cpu=time.process_time() - c0, rank=k.rank, rail=track.rail)
         out.update(extent=k.x_extent, window=(k.n_acausal + k.n_causal) / k.sample_rate)
-        out.update(error=max(k.approximation_error.values()))
+        out.update(approximation_error=max(k.approximation_error.values()))
     else:  # the passage, its kernel read from the disk cache the warm-up process filled
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         from passage import build  # benchmarks/passage.py: the 8-coach train with 4 flats
@@ -218,7 +218,7 @@ def _issue9_run(case: dict, env: dict) -> dict:
     )
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("ISSUE9 ")]
     if proc.returncode or not lines:  # e.g. a kernel refused: its one-line reason
-        return {"error": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
+        return {"refused": (proc.stderr.strip().splitlines() or ["failed"])[-1]}
     return {**json.loads(lines[-1][7:]), "load": 0.5 * (load + os.getloadavg()[0])}
 
 
@@ -246,8 +246,8 @@ def issue9() -> None:
     results = {}
     for label, case in cases:
         r = results[label] = _issue9_run(case, env)
-        if "error" in r:
-            print(f"{label:52s} | refused: {r['error']}", flush=True)
+        if "refused" in r:
+            print(f"{label:52s} | refused: {r['refused']}", flush=True)
             continue
         print(
             f"{label:52s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['rail']:10s} | "
@@ -280,8 +280,8 @@ def issue9() -> None:
     for label, case in passages:
         _issue9_run({**case, "warm": True}, env)  # builds and stores the kernel: the budget is "once it exists"
         r = timed[label] = _issue9_run(case, env)
-        if "error" in r:
-            print(f"{label:56s} | failed: {r['error']}", flush=True)
+        if "refused" in r:
+            print(f"{label:56s} | failed: {r['refused']}", flush=True)
             continue
         print(
             f"{label:56s} | {r['wall']:5.2f} s | {r['cpu']:5.2f} s | {r['rss']:5.0f} MiB | {r['source']} ({r['rail']}) | {r['load']:.1f}",

@@ -108,6 +108,11 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
+    # Dask starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB: every freed passage array goes back
+    # to the OS and the next case faults its pages in again (+30 % CPU on 8-coach cases,
+    # benchmarks/README.md), and setting it at all stops glibc raising its mmap threshold with the
+    # block sizes. The workers keep glibc's default and one thread per numeric library.
+    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
 }
 
 
