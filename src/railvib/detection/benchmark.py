@@ -183,19 +183,12 @@ def _detect_case(case):
     from railvib.detection.detect import detect
 
     rec, truth = simulate_case(case)
+    n = 4 * case["n_coaches"]
     try:
         r = detect(rec, threshold=np.inf, sizing=False)
     except RailvibInputError:  # the detector gave up on this record: every axle unflagged
-        n = 4 * case["n_coaches"]
-        return case, {
-            "score": np.zeros(n),
-            "speed": np.full(n, np.nan),
-            "record": rec,
-            "detection": None,
-            "failed": True,
-        }
-    if r.axle.size != 4 * case["n_coaches"]:  # axles miscounted: the passage counts as missed
-        n = 4 * case["n_coaches"]
+        r = None
+    if r is None or r.axle.size != n:  # gave up, or axles miscounted: the passage counts as missed
         return case, {
             "score": np.zeros(n),
             "speed": np.full(n, np.nan),
