@@ -143,7 +143,7 @@ def test_per_axle_windows(passage):
     _follows(ds, "windows")
 
 
-def test_detection_benchmark_record(passage):
+def test_synthetic_detection_record(passage):
     from railvib.detection.synthetic import passage_record
 
     rec, _ = passage_record(passage, counter_position=4.0)

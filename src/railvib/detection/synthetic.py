@@ -1,10 +1,10 @@
-"""Labelled records from railvib's own passages, for calibration, the benchmark and tests.
+"""Labelled records from railvib's own passages, for the detector's tests.
 
 ``passage_record`` turns a passage Dataset (:func:`railvib.passage.simulate_passage`) into the
-record layout (docs/detection.md, "The record") with white sensor noise of a given density and
-an axle counter with timing jitter, and returns the ground truth separately. It is the bridge
-used until the sensor models of ``railvib.sensors`` and ``railvib.io.record`` exist on main; the
-detector never sees anything but the record.
+record layout (docs/records.md) with white noise of a given density only — no sensor response,
+range or ADC, unlike :func:`railvib.sensors.measure`, which the benchmark and ``railvib run
+--record`` use — and an axle counter with timing jitter, and returns the ground truth
+separately. The detector never sees anything but the record.
 """
 
 from __future__ import annotations
@@ -12,17 +12,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from railvib.results import record_dataset, variable_attrs
+from railvib.results import VARIABLES, record_dataset, variable_attrs
 
-__all__ = ["passage_record", "RECORD_QUANTITY", "RECORD_UNITS"]
+__all__ = ["passage_record", "RECORD_QUANTITY"]
 
-#: Passage variable -> record quantity.
-RECORD_QUANTITY = {
-    "rail_displacement": "rail_displacement",
-    "rail_velocity": "rail_velocity",
-    "rail_acceleration": "rail_acceleration",
-}
-RECORD_UNITS = {"rail_displacement": "m", "rail_velocity": "m s-1", "rail_acceleration": "m s-2"}
+#: The passage's rail signals a record of this module holds (a passage names them as records do).
+RECORD_QUANTITY = ("rail_displacement", "rail_velocity", "rail_acceleration")
 
 
 def passage_record(
@@ -55,18 +50,18 @@ def passage_record(
     t = ds["time"].values
     fs = float(f"{1.0 / float(t[1] - t[0]):.9g}")  # the nominal rate, not its float round-off
     chans, pos, qty, units, names = [], [], [], [], []
-    for var, q in RECORD_QUANTITY.items():
-        if var not in ds:
+    for q in RECORD_QUANTITY:
+        if q not in ds:
             continue
         for s, name in enumerate(ds["sensor"].values):
-            x = np.array(ds[var].values[s], dtype=float)
+            x = np.array(ds[q].values[s], dtype=float)
             dens = (noise_density or {}).get(q, 0.0)
             if dens:
                 x = x + rng.normal(0.0, dens * np.sqrt(fs / 2.0), x.size)
             chans.append(x)
             pos.append(float(ds["sensor_position"].values[s]))
             qty.append(q)
-            units.append(RECORD_UNITS[q])
+            units.append(VARIABLES[q].units)
             names.append(f"{name}_{q.split('_')[-1][:4]}")
     rec = record_dataset(
         {

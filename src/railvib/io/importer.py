@@ -26,13 +26,14 @@ import json
 import os
 import tomllib
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from railvib._validation import RailvibInputError
+from railvib.results import MeasuredQuantity
 from railvib.sensors.record import RECORD_QUANTITIES, make_record
 
 __all__ = ["import_record", "read_description", "UNIT_FACTORS", "RecordDescription"]
@@ -57,14 +58,7 @@ class ChannelDescription(BaseModel):
     name: str = Field(min_length=1)
     column: str | None = None
     position: Annotated[float, Field(**_Finite)]
-    quantity: Literal[
-        "rail_displacement",
-        "rail_velocity",
-        "rail_acceleration",
-        "rail_foot_bending_strain",
-        "rail_web_shear_strain",
-        "sleeper_acceleration",
-    ]
+    quantity: MeasuredQuantity
     units: str
     scale: Annotated[float, Field(**_Finite)] = 1.0
 

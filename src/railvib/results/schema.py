@@ -23,8 +23,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Literal, get_args
 
-__all__ = ["Variable", "VARIABLES", "KINDS", "UNITS_PER_CHANNEL", "MEASURED_QUANTITIES", "variable_attrs", "dims_of"]
+__all__ = [
+    "Variable",
+    "VARIABLES",
+    "KINDS",
+    "UNITS_PER_CHANNEL",
+    "MEASURED_QUANTITIES",
+    "MeasuredQuantity",
+    "variable_attrs",
+    "dims_of",
+]
 
 #: the kinds of result the schema describes
 KINDS = (
@@ -40,15 +50,18 @@ KINDS = (
     "figure3",
 )
 
-#: the quantities a record's channel may hold (``channel_quantity``; docs/records.md)
-MEASURED_QUANTITIES = (
+#: the quantities a record's channel may hold (``channel_quantity``; docs/records.md), as a type
+#: for the TOML and JSON schemas that name one
+MeasuredQuantity = Literal[
     "rail_displacement",
     "rail_velocity",
     "rail_acceleration",
     "rail_foot_bending_strain",
     "rail_web_shear_strain",
     "sleeper_acceleration",
-)
+]
+#: the same quantities as a tuple, in that order
+MEASURED_QUANTITIES: tuple[str, ...] = get_args(MeasuredQuantity)
 
 #: record variables whose unit is given per channel by ``channel_units``
 UNITS_PER_CHANNEL = ("signal", "channel_range", "channel_noise_density")

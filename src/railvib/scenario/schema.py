@@ -19,6 +19,7 @@ from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from railvib._validation import RailvibInputError
+from railvib.results import MeasuredQuantity
 from railvib.scenario._schema import Range, ScenarioModel, given
 from railvib.scenario.irregularity import LEVEL_DB, SEED, WAVELENGTH_MM, IrregularityConfig
 from railvib.scenario.track import TrackConfig
@@ -213,14 +214,7 @@ class SensorsConfig(ScenarioModel):
         return self
 
 
-_RECORD_QUANTITY = Literal[
-    "rail_displacement",
-    "rail_velocity",
-    "rail_acceleration",
-    "rail_foot_bending_strain",
-    "rail_web_shear_strain",
-    "sleeper_acceleration",
-]
+_RECORD_QUANTITY = MeasuredQuantity
 _SENSOR_KIND = Literal["accelerometer", "strain_bridge", "displacement", "axle_counter"]
 #: Keys of [[sensors]] that only measuring channels take (not an axle counter).
 _CHANNEL_KEYS = (
