@@ -31,14 +31,15 @@ def wide(track):
 
 def test_linear_phase_band_is_flat_with_a_pure_delay(wide):
     # Stated: |W| = 1 up to max_frequency, phase -2π f τ (a pure delay τ, a whole number of
-    # samples), nothing above 1.5 max_frequency.
+    # samples), nothing above 1.15 max_frequency (below the Timoshenko rail's second branch).
     f = np.linspace(0.0, F_BAND, 2001)
     w = wide.band_window(f)
     np.testing.assert_allclose(np.abs(w), 1.0, rtol=0, atol=1e-15)
     tau = wide.group_delay
     assert tau > 0 and abs(tau * FS - round(tau * FS)) < 1e-9
     np.testing.assert_allclose(np.unwrap(np.angle(w)), -2 * np.pi * f * tau, rtol=0, atol=1e-9)
-    assert np.all(wide.band_window(np.linspace(1.5 * F_BAND, FS / 2, 50)) == 0)
+    assert np.all(wide.band_window(np.linspace(1.15 * F_BAND, FS / 2, 50)) == 0)
+    assert wide.stop_frequency == pytest.approx(1.15 * F_BAND)
     # the delay is that of the filter, not the track (as a converter's fixed group delay)
     other = track_kernel(
         get_track_preset("thompson2009"), FS, "viscous", max_frequency=F_BAND, band_limit="linear_phase"

@@ -350,9 +350,10 @@ def test_bad_inputs_steady_and_kernel(track):
 
 
 @pytest.mark.parametrize("damping", ["hysteretic", "causal"])
-def test_fast_scheme_in_column_blocks_equals_direct_sum(track, damping, monkeypatch):
-    # a wide-band kernel has hundreds of rank columns: the fast scheme takes them in blocks;
-    # forced here to blocks of a few columns (the hysteretic tail column in the last one)
+def test_fast_scheme_in_short_segments_equals_direct_sum(track, damping, monkeypatch):
+    # the fast scheme sums overlap-save segments a few kernel lengths long; forced here to
+    # segments about as long as the kernel (many of them, each with its overlap), the steady
+    # part, the varying remainder and the hysteretic tail each summed on their own
     import railvib.response.moving as moving
 
     t = np.arange(int(0.4 * FS)) / FS
@@ -361,10 +362,62 @@ def test_fast_scheme_in_column_blocks_equals_direct_sum(track, damping, monkeypa
     pos = np.stack([-4.0 + 20.0 * t, -7.0 + 20.0 * t])
     sensors = np.array([-1.0, 0.7])
     kernel = track_kernel(track, FS, damping, tolerance=TOL)
-    monkeypatch.setattr(moving, "_BLOCK_BYTES", 8.0 * 7 * 2 * t.size)  # about 7 columns a block
+    monkeypatch.setattr(moving, "_SEGMENT_LAGS", 1)
+    monkeypatch.setattr(moving, "_MIN_SEGMENT", 16)
+    from railvib.response import _numba
+
+    calls = []
+    project = _numba.project_segment
+    monkeypatch.setattr(_numba, "project_segment", lambda *a: calls.append(a[6]) or project(*a))
     fast = rail_response(track, t, force, pos, sensors, kernel=kernel)
+    assert len(calls) > 4 * sensors.size  # several segments per sensor
     direct = rail_response(track, t, force, pos, sensors, kernel=kernel, method="direct")
-    assert kernel.rank > 14  # at least three blocks
     for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
         scale = float(np.abs(direct[q]).max())
         assert float(np.abs(fast[q] - direct[q]).max()) <= 10 * TOL * scale
+
+
+@pytest.mark.parametrize("damping", ["causal", "hysteretic"])
+@pytest.mark.parametrize("speed", [25.0, -18.0])
+def test_steady_passage_equals_direct_sum(track, damping, speed, monkeypatch):
+    # A train at one constant speed: the loads' held forces are one unit passage shifted per
+    # load and sensor (spectral delays), the wheel whose force changes is summed directly; the
+    # sum of both equals the direct sum over every load (with the hysteretic tail, and a
+    # two-point stencil sensor).
+    import railvib.response.moving as moving
+
+    used = []
+    steady = moving._steady_passage
+    monkeypatch.setattr(moving, "_steady_passage", lambda *a: used.append(1) or steady(*a))
+    t = np.arange(int(5.0 * FS)) / FS
+    offsets = np.array([0.0, 2.5, 17.3, 19.8])  # two bogies' axles [m]
+    x = np.sign(speed) * (-40.0 - offsets)[:, None] + speed * t[None, :]
+    force = np.full(x.shape, P) * np.array([1.0, 0.9, 1.1, 1.0])[:, None]
+    force[2] += 0.3 * P * np.sin(2 * np.pi * 37 * t) + 2 * P * np.exp(-(((t - 2.2) / 5e-4) ** 2))
+    sensors = np.array([-3.0, 0.0, 4.2])
+    kernel = track_kernel(track, FS, damping, tolerance=TOL)
+    stencil = (np.array([[0.0, 0.0], [0.3, -0.3], [0.0, 0.0]]), np.array([[1.0, 0.0], [1.0, -1.0], [0.5, 0.5]]))
+    fast = rail_response(track, t, force, x, sensors, kernel=kernel, stencil=stencil)
+    assert used  # the steady passage was taken
+    direct = rail_response(track, t, force, x, sensors, kernel=kernel, stencil=stencil, method="direct")
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
+        scale = float(np.abs(direct[q]).max())
+        assert float(np.abs(fast[q] - direct[q]).max()) <= 10 * TOL * scale
+
+
+def test_stencil_is_the_weighted_sum_of_its_points(track):
+    # a two-point stencil (a bridge's difference across its gauges) is the same linear
+    # combination of the responses at its points, to rounding
+    t = np.arange(int(1.0 * FS)) / FS
+    force = P * (1 + 0.2 * np.sin(2 * np.pi * 23 * t))
+    x = -8.0 + 20.0 * t
+    sensors = np.array([0.0, 1.0])
+    s = np.array([0.05, 0.2])
+    stencil = (np.stack([s / 2, -s / 2], axis=1), np.stack([1 / s, -1 / s], axis=1))
+    both = rail_response(track, t, force, x, sensors, stencil=stencil)
+    ends = rail_response(track, t, force, x, np.concatenate([sensors + s / 2, sensors - s / 2]))
+    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
+        ref = (ends[q].values[:2] - ends[q].values[2:]) / s[:, None]
+        np.testing.assert_allclose(both[q].values, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    with pytest.raises(RailvibInputError):
+        rail_response(track, t, force, x, sensors, stencil=(np.zeros((3, 2)), np.zeros((3, 2))))

@@ -118,16 +118,16 @@ def _track_quantity(
     slot = "acceleration" if quantity == "sleeper_acceleration" else "displacement"
     x = np.asarray(sensors, dtype=float)
     s = np.full(x.size, WEB_BRIDGE_SPACING) if bridge_spacing is None else np.asarray(bridge_spacing, dtype=float)
-    if quantity == "web_shear_strain":
-        x = np.concatenate([x + 0.5 * s, x - 0.5 * s])
-    r = rail_response(tagged, time, force, position, x, quantities=(slot,), **kernel)
+    stencil = None
+    if quantity == "web_shear_strain":  # (ε(x + s/2) − ε(x − s/2)) / s, summed in one pass
+        stencil = (np.stack([0.5 * s, -0.5 * s], axis=1), np.stack([1.0 / s, -1.0 / s], axis=1))
+    r = rail_response(tagged, time, force, position, x, quantities=(slot,), stencil=stencil, **kernel)
     values = _response_values(r, slot, x.size, np.asarray(time).size)
     if quantity != "web_shear_strain":
         return values
     sec = get_rail_section(track.rail_section)  # the track's rail
-    n = values.shape[0] // 2
     moment_per_strain = track.bending_stiffness / sec.foot_distance
-    return np.asarray((values[:n] - values[n:]) / s[:, None] * moment_per_strain * sec.shear_strain_per_force)
+    return np.asarray(values * moment_per_strain * sec.shear_strain_per_force)
 
 
 def _response_values(resp: Any, quantity: str, n_sensor: int, n_time: int) -> np.ndarray:

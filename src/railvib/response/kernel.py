@@ -27,9 +27,12 @@ rad, a delay of 0.42 ms at the default 1 kHz corner (15° at 100 Hz, 61° at 400
 magnitude is flat (≥ 0.998) up to ``max_frequency``. ``"linear_phase"`` (causal damping
 models): the zero-phase window delayed by ``group_delay`` — a whole number of samples, the
 smallest beyond which the window's impulse response holds less than ``tolerance/2`` of its
-absolute sum, set by the filter alone (≈ 2.9 ms at 20–25.6 kHz for a 5 kHz band). It is what a
+absolute sum, set by the filter alone (≈ 9.4 ms at 20–51.2 kHz for a 5 kHz band). It is what a
 delta-sigma converter's decimation filter does: flat amplitude (exactly 1) and a pure delay in
-the band, ``W = e^{−iω τ}``, nothing above ``1.5 max_frequency`` ≤ fs/2 [4]_. A causal α
+the band, ``W = e^{−iω τ}``, and a steep transition, nothing above ``1.15 max_frequency`` ≤ fs/2
+[4]_ (a converter's transition is 10–20 % of its passband edge; for a 5 kHz band the window
+stops at 5.75 kHz, below the Timoshenko rail's second wave branch, which cuts on at 5.8 kHz on
+mpe2017 and, cut on inside the window, would ring for 0.3 s [5]_). A causal α
 convolved with it is causal up to that residue, which is set to zero
 (``removed_acausal_fraction`` ≤ tolerance): nothing arrives before its cause, no in-band
 phase distortion, only the delay (``kernel_group_delay``; subtract it to compare with the
@@ -88,6 +91,8 @@ References
    *J. Eng. Mech.* 121 (1995) 626–632 (hysteretic damping is non-causal; the sgn ω jump).
 .. [4] W. Kester (ed.), *Data Conversion Handbook*, Analog Devices / Newnes, 2005, §3.3
    (sigma-delta converters: linear-phase FIR decimation filters, flat passband, fixed group delay).
+.. [5] D. J. Thompson, *Railway Noise and Vibration*, Elsevier, 2009, §3.2–3.3 (the Timoshenko
+   beam for vertical rail vibration up to about 5 kHz; its second, rotation-dominated branch).
 """
 
 from __future__ import annotations
@@ -123,6 +128,10 @@ _HALO = 2  # grid points beyond x_extent (zeros) for 4-point interpolation
 BAND_LIMITS = ("zero_phase", "causal", "linear_phase")
 _CAUSAL_ORDER = 4  # order of the causal Butterworth band limit
 _CAUSAL_CORNER = 2.0  # its -3 dB corner, in units of max_frequency (|W| >= 0.998 up to max_frequency)
+#: Linear-phase band limit: nothing above this many times ``max_frequency`` (a converter's
+#: decimation filter has a transition of 10–20 % of its passband edge); with a 5 kHz band it
+#: stops at 5.75 kHz, below the Timoshenko rail's second wave branch (5.8 kHz on mpe2017).
+_LINEAR_PHASE_STOP = 1.15
 _CAUSAL_MAX_RATIO = 20.0  # causal: max_frequency <= fs / 20 (corner <= fs / 10: |W| <= 1/256 above 0.4 fs)
 _BLOCK_BYTES = 48e6  # [bytes] rows per inverse-FFT block of the build (bounds its memory)
 _WORKERS = 2  # threads of the build's FFTs
@@ -133,7 +142,7 @@ _SVD_KX = 1.0  # spacing of the SVD's distance subset, in units of the shortest 
 _MEDIUM_KX = 0.5  # spacing of the exactly computed spatial factors, in the same units
 #: Revision of the build algorithm, part of the disk-cache key: a changed build (other grids,
 #: other bits) does not reuse kernels an older one stored under the same version number.
-_BUILD_REVISION = 2
+_BUILD_REVISION = 3
 
 
 def butterworth(f, corner, order=_CAUSAL_ORDER):
@@ -212,7 +221,7 @@ class TrackKernel:
         corner of the Butterworth (causal).
     stop_frequency : float
         Frequency above which the kernel holds nothing [Hz] (``1.5 max_frequency``
-        zero-phase, ``fs/2`` causal).
+        zero-phase, ``1.15 max_frequency`` linear-phase, ``fs/2`` causal).
     tolerance : float
         Relative accuracy the kernel was built for [-].
     x_step : float
@@ -243,8 +252,9 @@ class TrackKernel:
         Per quantity, the fraction of the kernel's absolute sum left outside the window [-].
     band_limit : str
         ``"zero_phase"`` (smooth window, flat to ``max_frequency``, zero above
-        ``stop_frequency = 1.5 max_frequency``) or ``"causal"`` (order-4 Butterworth with its
-        −3 dB corner at ``2 max_frequency``; spectrum kept to ``stop_frequency = fs/2``).
+        ``stop_frequency = 1.5 max_frequency``), ``"linear_phase"`` (the same window, zero above
+        ``1.15 max_frequency``, delayed by ``group_delay``) or ``"causal"`` (order-4 Butterworth
+        with its −3 dB corner at ``2 max_frequency``; spectrum kept to ``stop_frequency = fs/2``).
     acausal_fraction : dict of float
         Per quantity, the fraction of the windowed kernel's absolute sum (on the x-grid) at
         negative lags [-]: exactly 0 for the causal band limit on the viscous model.
@@ -438,7 +448,9 @@ class _Spec:
     @property
     def stop_frequency(self) -> float:
         # Causal: the Butterworth never vanishes, so the spectrum is kept to fs/2.
-        return 0.5 * self.sample_rate if self.band_limit == "causal" else 1.5 * self.max_frequency
+        if self.band_limit == "causal":
+            return 0.5 * self.sample_rate
+        return (_LINEAR_PHASE_STOP if self.band_limit == "linear_phase" else 1.5) * self.max_frequency
 
     @property
     def tail_time_constant(self) -> float:
@@ -481,12 +493,13 @@ def _linear_phase_delay(fs, f_pass, tolerance) -> int:
     """Delay [samples] of the linear-phase band limit: the zero-phase window's impulse response
     ``w(t)`` holds less than ``tolerance / 2`` of its absolute sum beyond ``|t| > delay``.
 
-    Set by the filter alone (its transition band ``f_pass … 1.5 f_pass``), not by the track, as
+    Set by the filter alone (its transition band ``f_pass … 1.15 f_pass``), not by the track, as
     the fixed group delay of a converter's decimation filter is.
     """
-    n = int(2 * np.ceil(max(64.0 * fs / (0.5 * f_pass), 1024) / 2))
+    f_stop = _LINEAR_PHASE_STOP * f_pass
+    n = int(2 * np.ceil(max(64.0 * fs / (f_stop - f_pass), 1024) / 2))
     f = np.fft.rfftfreq(n, 1.0 / fs)
-    w = np.abs(np.fft.irfft(_taper(f, f_pass, 1.5 * f_pass), n=n))
+    w = np.abs(np.fft.irfft(_taper(f, f_pass, f_stop), n=n))
     # |w| is even: the sum beyond lag d is twice the sum over lags d+1 … n/2 (once at n/2)
     one_side = np.concatenate([w[1 : n // 2], [0.5 * w[n // 2]]])
     beyond = 2.0 * (one_side.sum() - np.cumsum(np.concatenate([[0.0], one_side])))[:-1]
@@ -1133,7 +1146,7 @@ def track_kernel(
         ``f_ref`` [Hz] of the viscous model; default the track's lower cut-on frequency.
     max_frequency : float, optional
         Top of the band [Hz]. Zero-phase and linear-phase: flat up to it, nothing above
-        ``1.5 max_frequency``; at most ``sample_rate / 3``, default ``min(sample_rate / 3,
+        ``1.5 max_frequency`` (linear-phase: ``1.15 max_frequency``); at most ``sample_rate / 3``, default ``min(sample_rate / 3,
         500 Hz)``. Causal: the Butterworth corner is ``2 max_frequency`` (``|W|`` ≥ 0.998 up to
         ``max_frequency``); at most ``sample_rate / 20``, default ``min(sample_rate / 20,
         500 Hz)``. Above the rail-pad resonance the continuous model's rail waves propagate

@@ -18,13 +18,26 @@ With the kernel factored as ``h_q(x, t) ≈ Σ_r a_r(x) b_{q,r}(t)`` (SVD, see
     ``u_q(x_s, ·) = −dt Σ_r b_{q,r} ∗ g_r``,  ``g_r(τ) = Σ_j a_r(x_s − x_j(τ)) F_j(τ)``,
 
 R ordinary (time-invariant) convolutions done by FFT, and the loads are summed *before* the
-FFTs — 64 wheels cost 64 interpolations per sample, not 64 convolutions. One FFT per rank and
-one inverse FFT per quantity, per sensor: ``O(R N log N)`` instead of the direct
-``O(N L)`` per load (``L`` the kernel length). Because the kernel holds nothing above its stop
-frequency, the FFT part runs at the coarsest internal rate ``fs/D`` that keeps it exact (forces
-low-passed first, output brought back to ``fs`` by zero-padding its spectrum; see
-``_decimation``). The direct sum with the same kernel is kept as ``method="direct"`` for checks
-and the benchmark.
+FFTs — 64 wheels cost 64 interpolations per sample, not 64 convolutions. The FFTs run
+overlap-save over segments about four kernel lengths long (a power of two), rank-major so that
+every transform is contiguous, on two threads; a segment no load reaches costs nothing. Because
+the kernel holds nothing above its stop frequency, the sum runs at the coarsest internal rate
+``fs/D`` that keeps it exact (forces low-passed first, output brought back to ``fs`` by
+zero-padding its spectrum; see ``_decimation``). The direct sum with the same kernel is kept
+as ``method="direct"`` for checks and the benchmark.
+
+*Steady part.* When every load moves at one constant speed ``v`` (and the loads may be taken
+as continued before and after the arrays, as with ``extrapolate="steady"``), each load's first
+force, held for ever, gives at a point ``p`` the response ``F_j(τ_0) Y(t − t_jp)``: the same
+unit passage ``Y`` for every load and point of the uniform track, delayed by the time the load
+passes the point [3]_. ``Y`` is summed once, at the full rate; the delays are a product of
+spectra. Only the loads whose force changes (wheels with flats, a rough rail) are then summed
+load by load, on ``F_j(τ) − F_j(τ_0)``: a train of 32 wheels with 4 flats costs 4 loads, not
+32. This is the same sum, exact to rounding and the kernel's sampling (see docs/response.md,
+"The 5 kHz band: what it costs").
+
+*Stencils.* A sensor may be a weighted sum of points (``stencil``: a strain bridge's
+difference across its gauges); the points are summed before the FFTs, in one pass.
 
 Before and after the record
 ---------------------------
@@ -58,7 +71,11 @@ __all__ = ["rail_response", "convolve_loads"]
 
 _MAX_EXTENSION = 10.0  # [s] longest steady extrapolation before/after the record
 _FFT_WORKERS = 2  # threads of the FFTs over the rank columns (results identical to one thread)
-_BLOCK_BYTES = 256e6  # [bytes] largest (time x rank columns) array of the fast scheme
+_FORCE_ROLL_OFF = 0.5  # width of the forces' low-pass roll-off before decimation, over f_stop
+_SEGMENT_LAGS = 4  # overlap-save segments of about this many kernel lengths
+_MIN_SEGMENT = 2048  # [samples] shortest segment
+_CHUNK = 256  # [samples] rows of the float64 scratch of a segment's projection
+_THREADS = 2  # threads over the segments (numba and FFT release the GIL; same bits as one)
 
 
 def _check_time(time):
@@ -156,7 +173,9 @@ def _extend(force, load_x, n_in, n_out, step):
     return f, x
 
 
-def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, method="fast", decimate=True) -> dict:
+def convolve_loads(
+    kernel: TrackKernel, force, load_x, sensors, quantities, method="fast", decimate=True, stencil=None, keep=None
+) -> dict:
     """The raw convolution sum on sampled, already extended loads (no checks, no extrapolation).
 
     Parameters
@@ -174,7 +193,16 @@ def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, meth
     method : {"fast", "direct"}
         Low-rank FFT scheme or direct summation with the full windowed kernel.
     decimate : bool
-        Let the fast scheme run at the coarsest internal rate the band allows (exact).
+        Let the fast scheme run at the coarsest internal rates the band allows (exact).
+    stencil : (numpy.ndarray, numpy.ndarray), optional
+        Offsets [m] and weights [1/m or -], each ``(n_sensors, K)``: sensor ``s`` then gives
+        ``Σ_k w_sk u(x_s + d_sk)`` (e.g. a difference across a strain bridge), summed before
+        the FFTs. Default: the response at ``x_s`` itself.
+    keep : slice, optional
+        The samples of the result the caller keeps (default all). When they begin at least the
+        kernel's causal window after the arrays' start (end before their end by its acausal
+        window), the steady part may take the loads as continued before (after) the arrays:
+        nothing there acts on the kept samples. The other samples are then not exact.
 
     Returns
     -------
@@ -188,96 +216,303 @@ def convolve_loads(kernel: TrackKernel, force, load_x, sensors, quantities, meth
     n_time = force.shape[1]
     dt = kernel.time_step
     x0 = float(kernel.x_grid[0])
-    tail = kernel.tail_spatial if kernel.tail_spatial is not None else np.zeros(0)
+    if stencil is None:
+        points, weights = sensors[:, None].astype(float), np.ones((sensors.size, 1))
+    else:
+        points, weights = sensors[:, None] + np.asarray(stencil[0], dtype=float), np.asarray(stencil[1], dtype=float)
     orders = {q: list(QUANTITIES).index(q) for q in quantities}
-    out = {}
+    out = {q: np.zeros((sensors.size, n_time)) for q in quantities}
     if method == "direct":
+        tail = kernel.tail_spatial if kernel.tail_spatial is not None else np.zeros(0)
         tail_lags = np.arange(-(n_time - 1), n_time) * dt
         for q in quantities:
-            acc = np.zeros((sensors.size, n_time))
             tk = -_tail_time(tail_lags, kernel.tail_time_constant, orders[q]) if tail.size else np.zeros(0)
-            _numba.direct_sum(
-                sensors, load_x, force, x0, kernel.x_step, kernel.table[q], kernel.n_acausal, tail, tk, acc
-            )
-            out[q] = -dt * acc
+            for k in range(points.shape[1]):
+                acc = np.zeros((sensors.size, n_time))
+                _numba.direct_sum(
+                    points[:, k].copy(),
+                    load_x,
+                    force,
+                    x0,
+                    kernel.x_step,
+                    kernel.table[q],
+                    kernel.n_acausal,
+                    tail,
+                    tk,
+                    acc,
+                )
+                out[q] += -dt * weights[:, k : k + 1] * acc
         return out
 
-    import scipy.fft as sfft
-
-    # Work at a coarser internal rate fs/D when the band allows it (see _decimation); the
-    # output is brought back to the full rate exactly by zero-padding its (band-limited) spectrum.
-    dec = _decimation(kernel, load_x) if decimate else 1
-    n_full = n_time
-    if dec > 1:
-        force, load_x = _decimate_loads(kernel, force, load_x, dec)
-        n_time = force.shape[1]
-    step = dec * dt
-    rank = kernel.rank
-    n_cols = rank + (1 if tail.size else 0)
-    n_neg, n_pos = kernel.n_acausal // dec, kernel.n_causal // dec
-    n_min = n_time + max(n_neg, n_pos) + 1
-    if tail.size:
-        n_min = max(n_min, 2 * n_time)
-    m = sfft.next_fast_len(n_min, real=True)
-    lags = np.arange(m)
-    lags = np.where(lags < (m + 1) // 2, lags, lags - m) * step
-    n_bins_full = (dec * m) // 2 + 1
-    n_use = min(m // 2 + 1, int(np.ceil(kernel.stop_frequency * m * step)) + 2)  # nothing above f_stop
-    # The rank columns in blocks of at most _BLOCK_BYTES per (time x column) array, so that a long
-    # record with a wide-band kernel (hundreds of columns) holds a few blocks, not the whole table.
-    width = max(1, min(n_cols, int(_BLOCK_BYTES // (8 * m))))
-    summed = {q: np.zeros((sensors.size, n_use), dtype=complex) for q in quantities}
-    for c0 in range(0, n_cols, width):
-        c1 = min(c0 + width, n_cols)
-        cols = np.arange(c0, min(c1, rank))  # rank columns of this block; the tail is column `rank`
-        spectra = {}
-        for q in quantities:
-            b = np.zeros((m, c1 - c0))
-            tq = kernel.temporal[q][cols]
-            b[: n_pos + 1, : cols.size] = tq[:, kernel.n_acausal + dec * np.arange(n_pos + 1)].T
-            if n_neg:
-                b[m - n_neg :, : cols.size] = tq[:, kernel.n_acausal - dec * np.arange(n_neg, 0, -1)].T
-            if c1 > rank:
-                b[:, cols.size] = -_tail_time(lags, kernel.tail_time_constant, orders[q])
-            spectra[q] = sfft.rfft(b, axis=0, workers=_FFT_WORKERS)[:n_use]
-            del b
-        spatial = np.ascontiguousarray(kernel.spatial[:, c0 : min(c1, rank)])
-        tail_block = tail if c1 > rank else np.zeros(0)
-        g = np.zeros((m, c1 - c0))  # zero-padded to the FFT length once (no copy per transform)
-        for s, xs in enumerate(sensors):
-            g[:n_time] = 0.0
-            _numba.project_loads(float(xs), load_x, force, x0, kernel.x_step, spatial, tail_block, g)
-            gs = sfft.rfft(g, axis=0, workers=_FFT_WORKERS)[:n_use]
-            for q in quantities:
-                summed[q][s] += np.einsum("fr,fr->f", gs, spectra[q])
-            del gs
-        del g, spectra
-    y = np.zeros(n_bins_full, dtype=complex)
-    for q in quantities:
-        out[q] = np.empty((sensors.size, n_full))
-        for s in range(sensors.size):
-            y[:n_use] = summed[q][s] * dec
-            out[q][s] = -step * sfft.irfft(y, n=dec * m, workers=1)[:n_full]
+    band = _doppler_band(kernel, load_x)
+    dyn_force, rows = force, np.arange(force.shape[0])
+    speed = _common_speed(kernel, load_x) if decimate else None
+    keep = slice(0, n_time) if keep is None else keep
+    if speed is not None and keep.start >= kernel.n_causal and keep.stop <= n_time - kernel.n_acausal:
+        # Each load's first force, held, at one speed: the same unit passage for every load,
+        # shifted (_steady_passage); the rest, the wheels whose force changes, summed directly.
+        steady = _steady_passage(kernel, quantities, force[:, 0], load_x[:, 0], speed, points, weights, n_time)
+        if steady is not None:
+            _add(out, steady)
+            dyn_force = force - force[:, :1]
+            rows = np.flatnonzero(np.any(dyn_force != 0.0, axis=1))
+    if rows.size:
+        f_d, x_d = dyn_force[rows], load_x[rows]
+        # a coarser internal rate fs/D when the kernel's band allows it (see _decimation)
+        dec = _decimation(kernel, x_d, band) if decimate else 1
+        if dec > 1:
+            f_d, x_d = _decimate_loads(kernel, f_d, x_d, dec, band)
+        n_neg, n_pos = kernel.n_acausal // dec, kernel.n_causal // dec
+        lag_index = kernel.n_acausal + dec * np.arange(-n_neg, n_pos + 1)
+        temporal = {q: kernel.temporal[q][:, lag_index] for q in quantities}
+        _add(out, _rank_sum(kernel, temporal, n_neg, f_d, x_d, points, weights, dec * dt, dec, n_time))
+    if kernel.tail_spatial is not None:
+        _add_tail(out, kernel, force, load_x, points, weights, orders)
     return out
 
 
-def _decimation(kernel: TrackKernel, load_x) -> int:
+def _add(out: dict, part: dict) -> None:
+    for q in part:
+        out[q] += part[q]
+
+
+def _rank_sum(kernel: TrackKernel, temporal, n_neg, force, load_x, points, weights, step, dec, n_full) -> dict:
+    """``−step Σ_r b_{q,r} ∗ g_r`` per sensor at the rate ``1/step``, brought to ``dec/step``.
+
+    Overlap-save over segments a few kernel lengths long (a power of two): the products
+    ``g_r`` of one segment (:func:`~railvib.response._numba.project_segment`), their FFT along
+    time (contiguous, rank-major), the sum over ranks of their product with each quantity's
+    kernel spectrum (:func:`~railvib.response._numba.rank_products`), one inverse FFT per
+    quantity. Segments run on two threads (every one writes its own output samples, so the
+    result does not depend on the order); one that no load reaches costs nothing. With
+    ``dec > 1`` the whole linear convolution is kept and interpolated to the full rate by
+    zero-padding its spectrum (it holds nothing above the coarse Nyquist frequency).
+
+    Parameters
+    ----------
+    kernel : TrackKernel
+        The kernel (its spatial factors and grid).
+    temporal : dict
+        Quantity -> ``(R, L)`` temporal factors at this rate, lag ``l − n_neg`` at column ``l``.
+    n_neg : int
+        Number of negative lags.
+    force, load_x : numpy.ndarray (n_loads, n_time)
+        Forces [N] and positions [m] at this rate.
+    points, weights : numpy.ndarray (n_sensors, K)
+        Positions [m] whose responses, weighted, make each sensor's.
+    step : float
+        Sample interval of this rate [s].
+    dec : int
+        Ratio of the full rate to this one.
+    n_full : int
+        Number of samples of the full-rate result.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    import scipy.fft as sfft
+
+    from railvib.response import _numba
+
+    quantities = tuple(temporal)
+    n_time = force.shape[1]
+    rank, n_lags = next(iter(temporal.values())).shape
+    n_pos = n_lags - 1 - n_neg
+    # outputs needed: the record at the full rate, or the whole linear convolution to interpolate
+    lo, hi = (0, n_time) if dec == 1 else (-n_neg, n_time + n_pos)
+    # a power of two (the fastest FFTs), unless the whole convolution is shorter
+    n_seg = min(
+        1 << int(np.ceil(np.log2(max(_SEGMENT_LAGS * n_lags, _MIN_SEGMENT)))),
+        sfft.next_fast_len(hi - lo + n_lags - 1, real=True),
+    )
+    hop = n_seg - n_lags + 1
+    spectra = np.empty((len(quantities), rank, n_seg // 2 + 1), dtype=complex)
+    for i, q in enumerate(quantities):
+        b = np.zeros((rank, n_seg))
+        b[:, :n_lags] = temporal[q]
+        spectra[i] = sfft.rfft(b, axis=1, workers=_FFT_WORKERS)
+    force = np.ascontiguousarray(force, dtype=float)
+    load_x = np.ascontiguousarray(load_x, dtype=float)
+    spatial, x0, dx = kernel.spatial, float(kernel.x_grid[0]), kernel.x_step
+    acc = np.zeros((len(quantities), points.shape[0], hi - lo))
+
+    def segment(item):
+        s, n0 = item
+        xs, ws = np.ascontiguousarray(points[s], dtype=float), np.ascontiguousarray(weights[s], dtype=float)
+        g = np.empty((rank, n_seg))
+        if not _numba.project_segment(xs, ws, load_x, force, x0, dx, spatial, n0 - n_pos, np.empty((_CHUNK, rank)), g):
+            return  # no load within the kernel's reach over this segment
+        summed = np.empty((len(quantities), n_seg // 2 + 1), dtype=complex)
+        _numba.rank_products(sfft.rfft(g, axis=1, workers=1), spectra, summed)
+        n_keep = min(hop, hi - n0)
+        acc[:, s, n0 - lo : n0 - lo + n_keep] = sfft.irfft(summed, n=n_seg, axis=1)[:, n_lags - 1 : n_lags - 1 + n_keep]
+
+    items = [(s, n0) for s in range(points.shape[0]) for n0 in range(lo, hi, hop)]
+    with ThreadPoolExecutor(_THREADS) as pool:
+        list(pool.map(segment, items))
+    result = {}
+    for i, q in enumerate(quantities):
+        if dec == 1:
+            result[q] = -step * acc[i]
+            continue
+        # the linear convolution on a period: lags before 0 wrap to its end
+        m = sfft.next_fast_len(hi - lo, real=True)
+        y = np.zeros((points.shape[0], m))
+        y[:, :hi] = acc[i][:, -lo:]
+        if lo < 0:
+            y[:, m + lo :] = acc[i][:, :-lo]
+        spec = sfft.rfft(y, axis=1)
+        full = np.zeros((points.shape[0], (dec * m) // 2 + 1), dtype=complex)
+        full[:, : spec.shape[1]] = spec * dec
+        result[q] = -step * sfft.irfft(full, n=dec * m, axis=1)[:, :n_full]
+    return result
+
+
+def _add_tail(out, kernel: TrackKernel, force, load_x, points, weights, orders) -> None:
+    """Add the hysteretic kernel's analytic 1/t tail (rank one, the whole record long) by FFT."""
+    import scipy.fft as sfft
+
+    from railvib.response import _numba
+
+    dt = kernel.time_step
+    n_time = force.shape[1]
+    m = sfft.next_fast_len(2 * n_time, real=True)
+    lags = np.arange(m)
+    lags = np.where(lags < (m + 1) // 2, lags, lags - m) * dt
+    n_use = min(m // 2 + 1, int(np.ceil(kernel.stop_frequency * m * dt)) + 2)  # nothing above f_stop
+    spectra = {q: sfft.rfft(-_tail_time(lags, kernel.tail_time_constant, orders[q]))[:n_use] for q in out}
+    tail = np.ascontiguousarray(kernel.tail_spatial)[:, None]
+    buf = np.empty((_CHUNK, 1))
+    g = np.zeros((1, m))
+    y = np.zeros(m // 2 + 1, dtype=complex)
+    for s in range(points.shape[0]):
+        xs, ws = np.ascontiguousarray(points[s], dtype=float), np.ascontiguousarray(weights[s], dtype=float)
+        _numba.project_segment(xs, ws, load_x, force, float(kernel.x_grid[0]), kernel.x_step, tail, 0, buf, g)
+        gs = sfft.rfft(g[0])[:n_use]
+        for q in out:
+            y[:n_use] = gs * spectra[q]
+            out[q][s] += -dt * sfft.irfft(y, n=m)[:n_time]
+
+
+def _doppler_band(kernel: TrackKernel, load_x) -> float:
+    """Doppler band ``B = v_max / (8 Δx)`` [Hz] by which a moving load's spatial factor
+    ``a_r(x_s − x(τ))`` spreads its spectrum (a spatial band of π/(4Δx), about five times the
+    shortest wave in the kernel band)."""
+    from railvib.response import _numba
+
+    if load_x.shape[1] < 2:
+        return 0.0
+    largest, _ = _numba.path_steps(np.ascontiguousarray(load_x, dtype=float), 0.0)
+    return largest / kernel.time_step / (8.0 * kernel.x_step)
+
+
+def _decimation(kernel: TrackKernel, load_x, band: float | None = None) -> int:
     """Largest internal decimation D for which the coarse convolution is still exact.
 
     The products ``a_r(x_s − x_j(τ)) F_j(τ)`` are needed only below the kernel's stop frequency
-    ``f_s``. Their factor ``a_r(x(τ))`` spreads a load's spectrum by the Doppler band
-    ``B = v_max / (8 Δx)`` (a spatial band of π/(4Δx), about twice the shortest wave in the
-    kernel band); so the force is low-passed flat to ``f_s + B`` with a C∞ roll-off ending at
-    ``1.5 f_s + B``, and the coarse rate must keep the products' content
-    (≤ ``1.5 f_s + 2B``) from folding below ``f_s``: ``fs / D ≥ 2.5 f_s + 2B``.
+    ``f_s``. Their factor ``a_r(x(τ))`` spreads a load's spectrum by the Doppler band ``B``
+    (:func:`_doppler_band`); so the force is low-passed flat to ``f_s + B`` with a C∞ roll-off
+    ending ``δ f_s`` higher (:data:`_FORCE_ROLL_OFF`), and the coarse rate must keep the
+    products' content (≤ ``(1 + δ) f_s + 2B``) from folding below ``f_s``:
+    ``fs / D ≥ (2 + δ) f_s + 2B``.
     """
+    band = _doppler_band(kernel, load_x) if band is None else band
+    need = (2.0 + _FORCE_ROLL_OFF) * kernel.stop_frequency + 2.0 * band
+    return max(1, int(np.floor(kernel.sample_rate / need)))
+
+
+def _common_speed(kernel: TrackKernel, load_x) -> float | None:
+    """The one constant speed [m/s] of every load, or None (to a thousandth of the grid step)."""
+    from railvib.response import _numba
+
+    n = load_x.shape[1]
+    if n < 2:
+        return None
+    per_sample = (load_x[0, -1] - load_x[0, 0]) / (n - 1)
+    if per_sample == 0.0:
+        return None
+    _, departure = _numba.path_steps(load_x, float(per_sample))
+    return float(per_sample) / kernel.time_step if departure <= 1e-3 * kernel.x_step else None
+
+
+def _steady_passage(kernel: TrackKernel, quantities, force0, x0, speed, points, weights, n_time) -> dict | None:
+    """The loads' steady part at one constant speed: one unit passage, shifted for every load.
+
+    A load of constant force ``c_j`` moving at ``v`` for ever gives at a point ``p`` the
+    response ``c_j Y(t − t_j)``, ``t_j = (p − x_j(0)) / v`` the time it passes ``p`` and ``Y``
+    the response to a unit load passing at t = 0 — the same at every point of a uniform track.
+    ``Y`` is summed once, at the full rate (:func:`_rank_sum`, one load over its reach); each
+    sensor's sum of shifted copies is a product of spectra, ``Ŷ(f) Σ_jk w_k c_j e^{−2πi f t_jk}``,
+    on a period longer than every copy's reach. None when the unit passage would be longer than
+    the arrays (a slow train: summing the loads directly is then cheaper).
+
+    Parameters
+    ----------
+    kernel : TrackKernel
+        The kernel.
+    quantities : tuple of str
+        The kernel quantities.
+    force0, x0 : numpy.ndarray (n_loads,)
+        Each load's steady force [N] and its position at the first sample [m].
+    speed : float
+        The loads' speed [m/s] (either sign).
+    points, weights : numpy.ndarray (n_sensors, K)
+        As in :func:`_rank_sum`.
+    n_time : int
+        Samples of the result.
+
+    References
+    ----------
+    .. [1] L. Fryba, *Vibration of Solids and Structures under Moving Loads*, 3rd ed., Thomas
+       Telford, 1999, Ch. 1 (a moving load's steady state is stationary in the moving frame).
+    """
+    import scipy.fft as sfft
+
+    from railvib.response import _numba
+
     dt = kernel.time_step
-    v_max = float(np.abs(np.diff(load_x, axis=1)).max()) / dt if load_x.shape[1] > 1 else 0.0
-    band = v_max / (8.0 * kernel.x_step)
-    return max(1, int(np.floor(kernel.sample_rate / (2.5 * kernel.stop_frequency + 2.0 * band))))
+    n_lags = kernel.n_acausal + kernel.n_causal + 1
+    reach = kernel.x_extent + 3.0 * kernel.x_step
+    n_r = int(np.ceil(reach / (abs(speed) * dt))) + n_lags + 1
+    if 2 * n_r + 1 > n_time:
+        return None
+    tau = np.arange(-n_r, n_r + 1) * dt
+    temporal = {q: kernel.temporal[q] for q in quantities}
+    one = np.ones((1, 1))
+    unit = _rank_sum(
+        kernel,
+        temporal,
+        kernel.n_acausal,
+        one * np.ones(tau.size),
+        speed * tau[None, :],
+        0.0 * one,
+        one,
+        dt,
+        1,
+        tau.size,
+    )  # Y(t) at t = tau (the load passes 0 at t = 0)
+    t_pass = (points.reshape(-1)[:, None] - x0[None, :]) / speed  # (n_points, n_loads)
+    t_end = (n_time - 1) * dt
+    span = max(float(t_pass.max()), t_end - float(t_pass.min()), t_end) + 2.0 * n_r * dt
+    m = sfft.next_fast_len(int(np.ceil(span / dt)) + 2, real=True)
+    spectra = {}
+    for q, y in unit.items():
+        periodic = np.zeros(m)
+        periodic[: n_r + 1] = y[0, n_r:]  # t >= 0
+        periodic[m - n_r :] = y[0, :n_r]  # t < 0, wrapped
+        spectra[q] = sfft.rfft(periodic)
+    n_k = points.shape[1]
+    shifts = np.empty(m // 2 + 1, dtype=complex)
+    result = {q: np.empty((points.shape[0], n_time)) for q in unit}
+    for s in range(points.shape[0]):
+        amp = (weights[s][:, None] * force0[None, :]).reshape(-1)
+        delays = np.ascontiguousarray(t_pass[s * n_k : (s + 1) * n_k].reshape(-1))
+        _numba.delay_spectrum(amp, delays / (m * dt), shifts)
+        for q in unit:
+            result[q][s] = sfft.irfft(spectra[q] * shifts, n=m)[:n_time]
+    return result
 
 
-def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int):
+def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int, band: float):
     """Low-pass the forces (FFT, zero-padded: loads absent beyond the arrays) and keep every D-th."""
     import scipy.fft as sfft
 
@@ -285,10 +520,8 @@ def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int):
 
     dt = kernel.time_step
     n = force.shape[1]
-    v_max = float(np.abs(np.diff(load_x, axis=1)).max()) / dt if n > 1 else 0.0
-    band = v_max / (8.0 * kernel.x_step)
     f_lo = kernel.stop_frequency + band
-    f_hi = 1.5 * kernel.stop_frequency + band
+    f_hi = (1.0 + _FORCE_ROLL_OFF) * kernel.stop_frequency + band
     pad = int(np.ceil(12.0 / ((f_hi - f_lo) * dt)))
     n_fft = sfft.next_fast_len(n + 2 * pad + dec, real=True)
     buf = np.zeros((force.shape[0], n_fft))
@@ -296,6 +529,11 @@ def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int):
     spec = sfft.rfft(buf, axis=1, workers=1)
     spec *= _taper(np.fft.rfftfreq(n_fft, dt), f_lo, f_hi)[None, :]
     smooth = sfft.irfft(spec, n=n_fft, axis=1, workers=1)[:, pad:]
+    # zero where the roll-off's response has died out (beyond its spread `pad` from any nonzero
+    # force): the rounding residue of the FFT would otherwise make every sample a load to project
+    reach = np.cumsum(np.pad(force != 0.0, ((0, 0), (pad + 1, pad))), axis=1)
+    smooth[:, :n] *= (reach[:, 2 * pad + 1 :] - reach[:, :n]) > 0
+    smooth[:, n:] = 0.0
     n_c = -(-n // dec)
     f_c = np.ascontiguousarray(smooth[:, : n_c * dec : dec])
     # positions: subsample, continuing the last speed for the padding sample(s)
@@ -325,6 +563,7 @@ def rail_response(
     method: str = "fast",
     band_limit: str | None = None,
     rail: str = "auto",
+    stencil=None,
 ):
     """Vertical rail response at fixed sensors under moving loads (paper §5, Figure 3).
 
@@ -360,7 +599,8 @@ def rail_response(
         ``f_ref`` [Hz] of the viscous model; default the track's lower cut-on frequency.
     max_frequency : float, optional
         Top of the kernel band [Hz]. Zero-phase band limit: flat to it, nothing above
-        1.5 × max_frequency; ≤ fs / 3, default min(fs / 3, 500 Hz). Causal band limit:
+        1.5 × max_frequency (1.15 × for the linear-phase one); ≤ fs / 3, default min(fs / 3,
+        500 Hz). Causal band limit:
         order-4 Butterworth with its −3 dB corner at 2 × max_frequency; ≤ fs / 20, default
         min(fs / 20, 500 Hz). See "Frequency band" in ``docs/response.md``.
     tolerance : float
@@ -383,6 +623,10 @@ def rail_response(
         (1.63 kHz on mpe2017) and the track has κGA and ρI; ``"euler"`` is the paper's rail.
         Not used with ``kernel`` (the kernel's track decides). The rail used is the attribute
         ``kernel_rail``.
+    stencil : (array_like, array_like), optional
+        Offsets [m] and weights, each ``(n_sensors, K)``: each sensor then reports
+        ``Σ_k w_k u(x_s + d_k)`` (a strain bridge's difference across its gauges, say), in
+        one pass instead of K. Default: the response at the sensor.
 
     Returns
     -------
@@ -437,13 +681,20 @@ def rail_response(
             raise RailvibInputError("kernel", kernel.sample_rate, f"built at the sample rate of time ({fs:g} Hz)")
         if kernel.track != track:
             raise RailvibInputError("kernel", "TrackKernel", "built for the same track")
+    points = s
+    if stencil is not None:
+        offsets, weights = (np.asarray(a, dtype=float) for a in stencil)
+        if offsets.shape != weights.shape or offsets.ndim != 2 or offsets.shape[0] != s.size:
+            raise RailvibInputError("stencil", stencil, f"offsets and weights of shape ({s.size}, K)")
+        stencil, points = (offsets, weights), (s[:, None] + offsets).ravel()
     if extrapolate == "steady":
-        n_in = _extension(kernel, x2, s, step, True)
-        n_out = _extension(kernel, x2, s, step, False)
+        n_in = _extension(kernel, x2, points, step, True)
+        n_out = _extension(kernel, x2, points, step, False)
     else:
         n_in = n_out = 0
     fe, xe = _extend(f2, x2, n_in, n_out, step)
-    raw = convolve_loads(kernel, fe, xe, s, quantities, method)
+    keep = slice(n_in, n_in + t.size)
+    raw = convolve_loads(kernel, fe, xe, s, quantities, method, stencil=stencil, keep=keep)
 
     coords = {"sensor": np.arange(s.size), "sensor_position": s, "time": t}
     data = {f"rail_{q}": raw[q][:, n_in : n_in + t.size] for q in quantities}
