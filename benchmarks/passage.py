@@ -23,6 +23,15 @@ The interaction track is the default profile's (the continuous track's rational 
 envelope geometry); ``--profile paper`` runs the paper's 2-DOF track (radial geometry) instead.
 
 Run:  python benchmarks/passage.py [--quick] [--profile paper]
+      python benchmarks/passage.py --split   # I. below, alone
+
+I. ``--split``: everything but the rail response in the issue-9 passage (case H's train,
+default profile, 5 kHz band at 25.6 kHz), each case in a fresh process: the imports and numba
+cache loads in the order the passage meets them; the steps (model, plan, interaction runs,
+Dataset) in a fresh process and again warm, the warm per-wheel run split into the integration
+loop and the rest; a per-wheel run with its Dataset (``simulate_contact``) against
+``contact_forces`` (the passage's); and the fresh steps without the xarray import overlapping
+the runs (the baseline of that overlap). The response is not run (its kernel is not needed).
 """
 
 from __future__ import annotations
@@ -126,7 +135,15 @@ def main(argv=None):
         default="default",
         help="model profile of the interaction (default: the continuous track)",
     )
+    p.add_argument(
+        "--split", action="store_true", help="only I: the passage's fixed overhead and interaction step, split"
+    )
+    p.add_argument("--split-child", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.split_child:
+        return _split_child(args.split_child)
+    if args.split:
+        return split()
     global PROFILE
     PROFILE = args.profile
     n = 2 if args.quick else 8
@@ -235,6 +252,160 @@ def wide_band(track, train, *, speed, sensors, repeat, fs=25_600.0, band=5_000.0
         if best is None or wall < best[1]:
             best = (ds, wall)
     report("H  4 flats, 5 kHz band, 25.6 kHz record", *best)
+
+
+def _split_child(case: str) -> int:
+    """One case of I in this fresh process; prints one JSON line."""
+    import json
+
+    T = time.perf_counter
+    out: dict = {}
+    if case == "imports":  # in the order the passage meets them (Hertz constant, wheel runs, Datasets)
+        steps = [
+            ("scipy.special", "import scipy.special"),
+            ("scipy.optimize (brentq of the Hertz ellipse)", "import scipy.optimize"),
+            ("numba", "import numba"),
+            (
+                "numba: first cached call (target init)",
+                "from railvib.irregularity._envelope_kernel import envelope_drop as f; f(np.ones(9), 0.1, 2, np.zeros(1), np.ones(1), 1.0)",
+            ),
+            ("railvib.interaction._kernel (dispatchers)", "import railvib.interaction._kernel"),
+            ("xarray (pandas, pyarrow)", "import xarray"),
+            ("first xarray Variable (imports dask)", "import xarray; xarray.Variable(('t',), np.zeros(1))"),
+        ]
+        for label, stmt in steps:
+            t = T()
+            exec(stmt, {"np": np})
+            out[label] = T() - t
+        print("SPLIT " + json.dumps(out))
+        return 0
+    from railvib.interaction import _kernel
+    from railvib.interaction.simulate import contact_forces, simulate_contact
+    from railvib.irregularity import geometry
+    from railvib.passage import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
+    from railvib.passage import simulate as ps
+
+    if case == "steps-no-overlap":
+        ps.load_backend = lambda: None  # the baseline: xarray imported after the runs
+    loop = [0.0]
+    integrate = _kernel.integrate_linear
+
+    def timed_loop(*a):
+        t = T()
+        try:
+            return integrate(*a)
+        finally:
+            loop[0] += T() - t
+
+    _kernel.integrate_linear = timed_loop
+    track, train = build(8, rough=False)
+    fs = 25_600.0
+
+    last: dict = {}
+
+    def steps(parallel: str) -> dict:
+        geometry._cached_table.cache_clear()  # every run tabulates its flats, as a new process does
+        loop[0] = 0.0
+        r: dict = {}
+        t0 = c0 = T()
+        inputs = ps.passage_inputs(track, train, 100 / 3.6, np.array([0.0, 2.5, 5.0]))
+        setup = ps.resolve_model(inputs, ModelOptions(), ResponseOptions(max_frequency=5000.0), True)
+        r["model (wheels' Hertz constants, interaction track)"], t0 = T() - t0, T()
+        plan = ps.plan_passage(
+            track,
+            train,
+            inputs.law,
+            inputs.sensors,
+            track2dof=setup.track2dof,
+            sampling=SamplingOptions(output_step=1 / fs),
+        )
+        r["plan"], t0 = T() - t0, T()
+        forces = ps.run_wheels(inputs, setup, plan, None, ExecutionOptions(parallel=parallel))
+        r["interaction runs (run_wheels)"], t0 = T() - t0, T()
+        r["  per-wheel runs, summed"] = sum(run["seconds"] for run in forces.runs)
+        r["  of which the integration loops"] = loop[0]
+        signals = {q: np.zeros((inputs.sensors.size, forces.time.size)) for q in inputs.quantities}  # no response
+        ps.assemble(inputs, setup, plan, forces, signals)
+        r["passage Dataset (assemble)"] = T() - t0
+        r["total"] = T() - c0
+        last.update(inputs=inputs, setup=setup, plan=plan)
+        return r
+
+    out["fresh"] = steps("threads")
+    if case == "steps":
+        out["warm"] = steps("threads")
+        out["warm, serial"] = steps("serial")
+        inputs, setup, plan = last["inputs"], last["setup"], last["plan"]
+        w = inputs.wheels[1]
+        a = (
+            setup.track2dof,
+            w.wheel,
+            inputs.law.as_argument(plan.duration),
+            plan.duration,
+            w.irregularities[0],
+            "envelope",
+        )
+        kw = dict(start_position=plan.start_position - w.offset, output_step=plan.output_step, contact_filter=True)
+        best = {}
+        for name, fn in (("simulate_contact", simulate_contact), ("contact_forces", contact_forces)):
+            best[name] = min(_wall(lambda: fn(*a, **kw)) for _ in range(5))
+        out["per wheel"] = best
+    print("SPLIT " + json.dumps(out))
+    return 0
+
+
+def _wall(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+def split() -> int:
+    """I. The issue-9 passage without its response, split (see the module docstring)."""
+    import json
+    import subprocess
+
+    def child(case):
+        load = os.getloadavg()[0]
+        proc = subprocess.run(
+            [sys.executable, os.path.abspath(__file__), "--split-child", case], capture_output=True, text=True
+        )
+        lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("SPLIT ")]
+        if proc.returncode or not lines:
+            raise SystemExit(proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else "child failed")
+        return json.loads(lines[-1][6:]), 0.5 * (load + os.getloadavg()[0])
+
+    print(f"I  issue-9 passage without the response (8 coaches, 4 flats, 25.6 kHz, 5 kHz band), {os.cpu_count()} cores")
+    imports, load = child("imports")
+    print(f"   imports and numba loads of a fresh process, in the passage's order (load {load:.1f}):")
+    for k, v in imports.items():
+        print(f"     {k:48s} {v:6.3f} s")
+    print(f"     {'sum':48s} {sum(imports.values()):6.3f} s")
+    runs: dict = {"steps": [], "steps-no-overlap": []}
+    loads = []
+    for _ in range(3):  # alternately; the fastest fresh process of each is kept (the machine is shared)
+        for case in runs:
+            r, load = child(case)
+            runs[case].append(r)
+            loads.append(load)
+    steps, base = (min(runs[c], key=lambda r: r["fresh"]["total"]) for c in runs)
+    print(
+        f"   steps, fastest of 3 fresh processes each (load {min(loads):.1f}-{max(loads):.1f}) "
+        "| fresh | warm | warm, serial | fresh, xarray imported after the runs"
+    )
+    for k in steps["fresh"]:
+        print(
+            f"     {k:48s} {steps['fresh'][k]:6.3f} | {steps['warm'][k]:6.3f} | {steps['warm, serial'][k]:6.3f} | {base['fresh'][k]:6.3f}"
+        )
+    print(
+        f"   xarray imported while the wheels run vs after them: {base['fresh']['total'] / steps['fresh']['total']:.2f}x faster (fresh total)"
+    )
+    pw = steps["per wheel"]
+    print(
+        f"   one flat wheel's run (warm, best of 5): with its Dataset (simulate_contact) {pw['simulate_contact'] * 1e3:.1f} ms, "
+        f"force and position only (contact_forces) {pw['contact_forces'] * 1e3:.1f} ms -> {pw['simulate_contact'] / pw['contact_forces']:.2f}x"
+    )
+    return 0
 
 
 def rough_vs_direct(track, train, levels, *, speed, sensors, output_step):

@@ -11,8 +11,9 @@ import railvib
 from railvib.interaction import simulate_contact
 from railvib.irregularity import FreshFlat, RailRoughness
 from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
-from railvib.passage.interactions import WheelJob, _run_wheel
+from railvib.passage.interactions import WheelJob, _run_wheel, run_interactions
 from railvib.passage.train import SingleAxle
+from railvib.track.rational import RationalTrack
 from railvib.vehicle import manchester_benchmark
 
 TRACK = railvib.get_track_preset("mpe2017")
@@ -24,16 +25,38 @@ def track2dof():
     return railvib.TwoDofTrack.fit(TRACK, 10.0, 500.0)
 
 
-def test_run_wheel_returns_owned_arrays_equal_to_simulate_contact(track2dof):
+@pytest.mark.parametrize("model", ["2dof", "continuous"])
+def test_run_wheel_returns_owned_arrays_equal_to_simulate_contact(track2dof, model):
+    # the passage's run (contact_forces: on the continuous track its loop writes no state
+    # outputs) gives simulate_contact's force and position bit for bit
     wheel = manchester_benchmark().wheel()
     flat = FreshFlat(0.04, 0.3)
-    job = WheelJob(track2dof, wheel, 20.0, 0.3, flat, "radial", None, None, -3.0, DT, True)
+    track, geometry = (track2dof, "radial") if model == "2dof" else (RationalTrack.fit(TRACK), "envelope")
+    job = WheelJob(track, wheel, 20.0, 0.3, flat, geometry, None, None, -3.0, DT, True)
     r = _run_wheel(job)
-    ref = simulate_contact(track2dof, wheel, 20.0, 0.3, flat, "radial", start_position=-3.0, output_step=DT)
+    ref = simulate_contact(track, wheel, 20.0, 0.3, flat, geometry, start_position=-3.0, output_step=DT)
     for key in ("time", "contact_force", "contact_position"):
         assert r[key].base is None and r[key].flags.c_contiguous  # no view of a larger block
         np.testing.assert_array_equal(r[key], ref[key].values)
     assert r["peak_contact_force"] == ref.attrs["peak_contact_force"]
+
+
+def test_while_waiting_runs_once_in_the_calling_thread_with_the_jobs_on_the_pool(track2dof):
+    import threading
+
+    wheel = manchester_benchmark().wheel()
+    job = WheelJob(track2dof, wheel, 20.0, 0.05, FreshFlat(0.04, 0.3), "radial", None, None, 0.0, DT, True)
+    calls: list = []
+
+    def note():
+        calls.append(threading.get_ident())
+
+    serial = run_interactions([job, job], parallel="serial", while_waiting=note)
+    assert calls == []  # nothing to overlap when the calling thread runs the jobs itself
+    threaded = run_interactions([job, job], parallel="threads", workers=2, while_waiting=note)
+    assert calls == [threading.get_ident()]
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a["contact_force"], b["contact_force"])
 
 
 def test_passage_forces_are_the_wheels_runs_and_roughness_time_is_reported(track2dof):

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
 
@@ -53,6 +53,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "simulate_contact",
+    "contact_forces",
+    "ContactForces",
     "simulate_contacts",
     "default_time_step",
     "interaction_track",
@@ -343,8 +345,16 @@ def _run_kernel(
     return out, stats
 
 
-def _run_linear(system, table, profile, x0, rail_roughness, h, n_out, n_sub):
-    """The integrating-factor RK4 loop on any linear track; returns the 2-DOF loop's columns."""
+#: Columns of the block of ``_run_linear(..., outputs=False)``: F, then ε, r, s, x.
+_LEAN = {"F": 0, "EPS": 1, "ROUGH": 2, "S": 3, "X": 4}
+
+
+def _run_linear(system, table, profile, x0, rail_roughness, h, n_out, n_sub, outputs=True):
+    """The integrating-factor RK4 loop on any linear track; returns the 2-DOF loop's columns.
+
+    With ``outputs=False`` the loop writes no state outputs (F does not depend on them) and
+    the block it filled is returned as it is: columns F, ε, r, s, x (:data:`_LEAN`).
+    """
     from railvib.interaction import _kernel as K
 
     z0 = _initial_state(system, table, x0, rail_roughness)
@@ -352,18 +362,23 @@ def _run_linear(system, table, profile, x0, rail_roughness, h, n_out, n_sub):
     # outputs row·z + through·(F − P): u_w, u̇_w, u_r = −C x, u̇_r = −C (A x + B (F − P)), then the
     # track's own (the 2-DOF's sleeper); the loop writes them, not the whole state
     names = ["wheel_displacement", "wheel_velocity", "rail_displacement", "rail_velocity", *track.outputs]
+    if not outputs:
+        names = []
     rows = np.zeros((len(names), n))
     through = np.zeros(len(names))
-    rows[0, 0] = rows[1, 1] = 1.0
-    rows[2, 2:] = -track.C
-    rows[3, 2:] = -(track.A.T @ track.C)
-    through[3] = -(track.C @ track.B)
-    for i, name in enumerate(names[4:], start=4):
-        rows[i, 2:], through[i] = track.outputs[name][:2]
+    if outputs:
+        rows[0, 0] = rows[1, 1] = 1.0
+        rows[2, 2:] = -track.C
+        rows[3, 2:] = -(track.A.T @ track.C)
+        through[3] = -(track.C @ track.B)
+        for i, name in enumerate(names[4:], start=4):
+            rows[i, 2:], through[i] = track.outputs[name][:2]
     raw = np.empty((n_out, len(names) + 5))
     stats = np.zeros(K.N_STATS)
     gi = _gap_input(table, profile, x0, rail_roughness)
     K.integrate_linear(system.record(h), z0, n_out, n_sub, h, gi, rows, through, raw, stats)
+    if not outputs:
+        return raw, stats
     out = np.full((n_out, K.N_OUT), np.nan)
     cols = {
         "wheel_displacement": K.UW,
@@ -546,6 +561,169 @@ def simulate_contact(
     .. [5] P. J. Remington and J. D. Webb, "Estimation of wheel/rail interaction forces in the
        contact area due to roughness", *J. Sound Vib.* 193 (1996) 83–102.
     """
+    run = _integrate(
+        track2dof,
+        wheel,
+        speed,
+        duration,
+        irregularity,
+        contact_geometry,
+        profile=profile,
+        time_step=time_step,
+        rail_roughness=rail_roughness,
+        start_position=start_position,
+        output_step=output_step,
+        table_points=table_points,
+        integrator=integrator,
+        rtol=rtol,
+        contact_filter=contact_filter,
+    )
+    ds = _dataset(run, wheel)
+    if run.rtol is None:
+        ds.attrs["n_steps"] = int((run.out.shape[0] - 1) * run.n_sub)
+        ds.attrs["n_rejected"] = 0
+        ds.attrs["profile"] = run.profile
+        return ds
+    n_acc, n_rej = int(run.stats[7]), int(run.stats[8])
+    ds.attrs["integrator"] = "Dormand-Prince 5(4), adaptive step, DOPRI5 dense output"
+    ds.attrs["time_step"] = run.time_step
+    ds.attrs["n_steps"] = n_acc
+    ds.attrs["n_rejected"] = n_rej
+    ds.attrs["rtol"] = float(run.rtol)
+    ds.attrs["profile"] = run.profile
+    ds.attrs["description"] = ds.attrs["description"].replace(
+        f"RK4, h={run.h:.4g} s", f"DOPRI5 adaptive, rtol={run.rtol:.3g}, {n_acc} steps"
+    )
+    return ds
+
+
+class ContactForces(NamedTuple):
+    """A run's contact force and position on its output grid, and what it reported (:func:`contact_forces`).
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Output instants [s].
+    contact_force : numpy.ndarray
+        Contact force F [N] at them.
+    contact_position : numpy.ndarray
+        Track position x of the contact [m] at them.
+    time_step : float
+        The integration step [s] (the mean accepted step of the adaptive integrator).
+    lost_contact : bool
+        Whether the contact opened at some step.
+    loss_of_contact_duration : float
+        Total time out of contact [s].
+    peak_contact_force : float
+        Largest force over all steps [N].
+    """
+
+    time: np.ndarray
+    contact_force: np.ndarray
+    contact_position: np.ndarray
+    time_step: float
+    lost_contact: bool
+    loss_of_contact_duration: float
+    peak_contact_force: float
+
+
+def contact_forces(*args, **kwargs) -> ContactForces:
+    """The run of :func:`simulate_contact` reduced to its contact force and position (no Dataset).
+
+    The same integration on the same grid, so the arrays are bit-identical to
+    ``simulate_contact(...)["contact_force"]`` and ``["contact_position"]``; the state outputs
+    (displacements, velocities, gaps) are neither written by the loop nor put in a Dataset.
+    This is a passage's per-wheel step (:mod:`railvib.passage.interactions`), where only the
+    force and where it acts go on to the rail response.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        The arguments of :func:`simulate_contact` (its signature: the same names, units and
+        defaults): track, wheel, speed [m/s] or (time [s], speed [m/s]), duration [s],
+        irregularity, contact geometry; ``profile``, ``time_step`` [s], ``rail_roughness``,
+        ``start_position`` [m], ``output_step`` [s], ``table_points``, ``integrator``,
+        ``rtol`` [-], ``contact_filter``.
+
+    Returns
+    -------
+    ContactForces
+        Owned, contiguous (time,) arrays and the run's reported scalars.
+
+    References
+    ----------
+    .. [1] *Study of vibrations generated by the passage of a train. A wheel-track system modelization*
+       (the paper railvib implements), eqs. (1)–(2), §4 (as :func:`simulate_contact`).
+    """
+    import inspect
+
+    bound = inspect.signature(simulate_contact).bind(*args, **kwargs)  # one definition of the arguments
+    bound.apply_defaults()
+    run = _integrate(**bound.arguments, outputs=False)
+    stats = run.stats
+    return ContactForces(
+        time=_output_times(run.force.size, run.h, run.n_sub),
+        contact_force=np.array(run.force),  # copies: not views of the loop's whole block
+        contact_position=np.array(run.position),
+        time_step=run.time_step,
+        lost_contact=bool(stats[4] >= 0.0),
+        loss_of_contact_duration=float(stats[2]),
+        peak_contact_force=float(stats[0]),
+    )
+
+
+class _Run(NamedTuple):
+    """One integrated run before any Dataset (:func:`_integrate`)."""
+
+    out: np.ndarray  # the loop's block: the 2-DOF loop's columns, or _LEAN's when outputs=False
+    force: np.ndarray
+    position: np.ndarray
+    stats: np.ndarray
+    h: float
+    n_sub: int
+    law: SpeedProfile
+    x0: float
+    model: TwoDofTrack | RationalTrack
+    geometry: str
+    meta: dict | None
+    rail_roughness: RailRoughness | None
+    table: IrregularityTable
+    profile: str
+    rtol: float | None  # the adaptive integrator's tolerance; None for RK4
+    time_step: float
+
+
+def _output_times(n_out: int, h: float, n_sub: int) -> np.ndarray:
+    """The output grid [s] of a run of ``n_out`` samples, ``n_sub`` steps ``h`` [s] apart."""
+    return np.arange(n_out) * (h * n_sub)
+
+
+def _integrate(
+    track2dof,
+    wheel,
+    speed,
+    duration,
+    irregularity,
+    contact_geometry,
+    *,
+    profile,
+    time_step,
+    rail_roughness,
+    start_position,
+    output_step,
+    table_points,
+    integrator,
+    rtol,
+    contact_filter,
+    outputs=True,
+) -> _Run:
+    """Check the inputs of :func:`simulate_contact`, integrate, check the outcome.
+
+    ``outputs=False``: the continuous track's loop writes only F and the gaps (the 2-DOF
+    loops always write every column); F is the same either way.
+    """
+    from railvib.interaction import _kernel as K
+
     integrator = check_choice("integrator", integrator, INTEGRATORS)
     model, prof = interaction_track(track2dof, profile)
     if contact_geometry is None:
@@ -599,14 +777,38 @@ def simulate_contact(
                 n_out,
                 n_sub,
             )
+            cols = (K.F, K.X)
         else:
-            out, stats = _run_linear(system, table, law, x0, rail_roughness, h, n_out, n_sub)
+            out, stats = _run_linear(system, table, law, x0, rail_roughness, h, n_out, n_sub, outputs=outputs)
+            cols = (K.F, K.X) if outputs else (_LEAN["F"], _LEAN["X"])
         _check_status(stats, h)
-        ds = _dataset(out, stats, h, n_sub, law, x0, wheel, model, geometry, meta, rail_roughness, table)
-        ds.attrs["n_steps"] = int((n_out - 1) * n_sub)
-        ds.attrs["n_rejected"] = 0
-        ds.attrs["profile"] = prof.name
-        return ds
+        run_tol, step = None, float(h)
+    else:
+        out, stats = _adaptive(system, irregularity, table, wheel, model, law, x0, rail_roughness, h, n_out, n_sub, tol)
+        cols = (K.F, K.X)
+        run_tol, step = tol, float(law.duration / max(int(stats[7]), 1))  # the mean accepted step
+    return _Run(
+        out,
+        out[:, cols[0]],
+        out[:, cols[1]],
+        stats,
+        h,
+        n_sub,
+        law,
+        x0,
+        model,
+        geometry,
+        meta,
+        rail_roughness,
+        table,
+        prof.name,
+        run_tol,
+        step,
+    )
+
+
+def _adaptive(system, irregularity, table, wheel, model, law, x0, rail_roughness, h, n_out, n_sub, tol):
+    """The adaptive DOPRI5 run of :func:`_integrate` on the 2-DOF track; raises if it failed."""
     feature = _shortest_feature(irregularity, table, wheel, rail_roughness)
     h_init = default_time_step(model, wheel, law.max_speed, None)
     n_rk = (n_out - 1) * n_sub
@@ -632,18 +834,7 @@ def simulate_contact(
             tol,
             f"larger: the adaptive step underflowed or exceeded {10 * n_rk + 100_000} steps at t = {stats[6]:.6g} s",
         )
-    ds = _dataset(out, stats, h, n_sub, law, x0, wheel, model, geometry, meta, rail_roughness, table)
-    n_acc, n_rej = int(stats[7]), int(stats[8])
-    ds.attrs["integrator"] = "Dormand-Prince 5(4), adaptive step, DOPRI5 dense output"
-    ds.attrs["time_step"] = float(law.duration / max(n_acc, 1))
-    ds.attrs["n_steps"] = n_acc
-    ds.attrs["n_rejected"] = n_rej
-    ds.attrs["rtol"] = float(tol)
-    ds.attrs["profile"] = prof.name
-    ds.attrs["description"] = ds.attrs["description"].replace(
-        f"RK4, h={h:.4g} s", f"DOPRI5 adaptive, rtol={tol:.3g}, {n_acc} steps"
-    )
-    return ds
+    return out, stats
 
 
 def _patch_half_length(wheel, contact_filter) -> float | None:
@@ -670,12 +861,15 @@ def _check_status(stats, h):
         )
 
 
-def _dataset(out, stats, h, n_sub, profile, x0, wheel, track2dof, geometry, meta, rail_roughness, table):
+def _dataset(run, wheel):
+    """The Dataset of :func:`simulate_contact` from a run of the 2-DOF loops' columns."""
     import railvib
     from railvib.interaction import _kernel as K
 
+    out, stats, h, n_sub, profile, x0 = run.out, run.stats, run.h, run.n_sub, run.law, run.x0
+    track2dof, geometry, meta, rail_roughness, table = run.model, run.geometry, run.meta, run.rail_roughness, run.table
     n_out = out.shape[0]
-    t = np.arange(n_out) * (h * n_sub)
+    t = _output_times(n_out, h, n_sub)
     circ = wheel.circumference
 
     two_dof = isinstance(track2dof, TwoDofTrack)

@@ -15,8 +15,6 @@ from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from railvib._validation import check_choice
 
 __all__ = ["WheelJob", "combine_irregularities", "run_interactions"]
@@ -24,7 +22,8 @@ __all__ = ["WheelJob", "combine_irregularities", "run_interactions"]
 
 @dataclass(frozen=True)
 class WheelJob:
-    """One wheel's interaction run: the arguments of :func:`railvib.interaction.simulate_contact`.
+    """One wheel's interaction run: the arguments of :func:`railvib.interaction.simulate_contact`
+    (run by :func:`railvib.interaction.simulate.contact_forces`).
 
     Parameters
     ----------
@@ -76,11 +75,16 @@ def combine_irregularities(irregularities: Sequence) -> Any:
 
 
 def _run_wheel(job: WheelJob) -> dict[str, Any]:
-    """Run one wheel's interaction (top level, so a process pool can call it)."""
-    from railvib.interaction import simulate_contact
+    """Run one wheel's interaction (top level, so a process pool can call it).
+
+    :func:`railvib.interaction.simulate.contact_forces`: the force and position of the run of
+    :func:`railvib.interaction.simulate_contact`, bit for bit, without its state outputs and
+    Dataset (only these two go on to the rail response).
+    """
+    from railvib.interaction.simulate import contact_forces
 
     t0 = _time.perf_counter()
-    ds = simulate_contact(
+    run = contact_forces(
         job.track2dof,
         job.wheel,
         job.speed,
@@ -93,20 +97,16 @@ def _run_wheel(job: WheelJob) -> dict[str, Any]:
         output_step=job.output_step,
         contact_filter=job.contact_filter,
     )
-    # Copies, not views: simulate_contact's variables are columns of one (time, 12) block, and
-    # a view of one column would keep the whole block (and its Dataset) alive per wheel.
-    out = {
-        "time": np.array(ds["time"].values, dtype=float),
-        "contact_force": np.array(ds["contact_force"].values, dtype=float),
-        "contact_position": np.array(ds["contact_position"].values, dtype=float),
-        "lost_contact": bool(ds.attrs.get("lost_contact", False)),
-        "loss_of_contact_duration": float(ds.attrs.get("loss_of_contact_duration", 0.0)),
-        "time_step": float(ds.attrs.get("time_step", np.nan)),
-        "peak_contact_force": float(ds.attrs.get("peak_contact_force", ds["contact_force"].values.max())),
+    return {
+        "time": run.time,
+        "contact_force": run.contact_force,
+        "contact_position": run.contact_position,
+        "lost_contact": run.lost_contact,
+        "loss_of_contact_duration": run.loss_of_contact_duration,
+        "time_step": run.time_step,
+        "peak_contact_force": run.peak_contact_force,
         "seconds": _time.perf_counter() - t0,
     }
-    del ds
-    return out
 
 
 def _executor(kind: str, workers: int) -> Executor:
@@ -127,6 +127,7 @@ def run_interactions(
     workers: int | None = None,
     progress: Callable[[int], Any] | None = None,
     on_result: Callable[[int, dict], Any] | None = None,
+    while_waiting: Callable[[], Any] | None = None,
 ) -> list[Any]:
     """Run interaction jobs serially, on a thread pool or on a process pool; results in order.
 
@@ -137,7 +138,9 @@ def run_interactions(
     ``on_result(i, result)``, if given, is called in the calling thread as job ``i`` finishes,
     and what it returns is kept in place of the result (so a caller can move the arrays into
     its own storage as they arrive instead of holding every wheel's arrays at once).
-    ``progress(1)`` is called as each job finishes.
+    ``progress(1)`` is called as each job finishes. ``while_waiting()``, if given, is called in
+    the calling thread once every job is on a pool (not when serial), before the first result is
+    awaited: work for the next step that then overlaps the runs instead of following them.
     """
     parallel = check_choice("parallel", parallel, ("serial", "threads", "processes"))
     n = len(jobs)
@@ -158,6 +161,8 @@ def run_interactions(
     with _executor(parallel, min(workers, n)) as pool:
         futures = {pool.submit(_run_wheel, jobs[i]): i for i in range(n)}
         try:
+            if while_waiting is not None:
+                while_waiting()
             for fut in as_completed(futures):
                 i = futures.pop(fut)
                 keep(i, fut.result())

@@ -31,7 +31,7 @@ from railvib.passage.kinematics import SpeedLaw
 from railvib.passage.options import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
 from railvib.passage.superpose import QUANTITIES, WEB_BRIDGE_SPACING, superpose
 from railvib.passage.train import Train, TrainWheel
-from railvib.results import passage_dataset, variable_attrs
+from railvib.results import load_backend, passage_dataset, variable_attrs
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -403,8 +403,15 @@ def run_wheels(
         return r
 
     t = _time.perf_counter()
+    # the calling thread imports xarray for the Datasets to come while the pool integrates
+    # (GIL-bound import beside the nogil loops: benchmarks/README.md, interaction step)
     results = run_interactions(
-        jobs, parallel=execution.parallel, workers=execution.workers, progress=tick, on_result=take
+        jobs,
+        parallel=execution.parallel,
+        workers=execution.workers,
+        progress=tick,
+        on_result=take,
+        while_waiting=load_backend,
     )
     seconds = _time.perf_counter() - t
 
