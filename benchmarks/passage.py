@@ -28,10 +28,9 @@ Run:  python benchmarks/passage.py [--quick] [--profile paper]
 I. ``--split``: everything but the rail response in the issue-9 passage (case H's train,
 default profile, 5 kHz band at 25.6 kHz), each case in a fresh process: the imports and numba
 cache loads in the order the passage meets them; the steps (model, plan, interaction runs,
-Dataset) in a fresh process and again warm, the warm per-wheel run split into the integration
-loop and the rest; a per-wheel run with its Dataset (``simulate_contact``) against
-``contact_forces`` (the passage's); and the fresh steps without the xarray import overlapping
-the runs (the baseline of that overlap). The response is not run (its kernel is not needed).
+Dataset) in a fresh process and again warm, the per-wheel runs split into the integration
+loops and the rest; and a per-wheel run with its Dataset (``simulate_contact``, the baseline)
+against ``contact_forces`` (the passage's). The response is not run (its kernel is not needed).
 """
 
 from __future__ import annotations
@@ -285,8 +284,6 @@ def _split_child(case: str) -> int:
     from railvib.passage import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
     from railvib.passage import simulate as ps
 
-    if case == "steps-no-overlap":
-        ps.load_backend = lambda: None  # the baseline: xarray imported after the runs
     loop = [0.0]
     integrate = _kernel.integrate_linear
 
@@ -332,24 +329,23 @@ def _split_child(case: str) -> int:
         return r
 
     out["fresh"] = steps("threads")
-    if case == "steps":
-        out["warm"] = steps("threads")
-        out["warm, serial"] = steps("serial")
-        inputs, setup, plan = last["inputs"], last["setup"], last["plan"]
-        w = inputs.wheels[1]
-        a = (
-            setup.track2dof,
-            w.wheel,
-            inputs.law.as_argument(plan.duration),
-            plan.duration,
-            w.irregularities[0],
-            "envelope",
-        )
-        kw = dict(start_position=plan.start_position - w.offset, output_step=plan.output_step, contact_filter=True)
-        best = {}
-        for name, fn in (("simulate_contact", simulate_contact), ("contact_forces", contact_forces)):
-            best[name] = min(_wall(lambda: fn(*a, **kw)) for _ in range(5))
-        out["per wheel"] = best
+    out["warm"] = steps("threads")
+    out["warm, serial"] = steps("serial")
+    inputs, setup, plan = last["inputs"], last["setup"], last["plan"]
+    w = inputs.wheels[1]
+    a = (
+        setup.track2dof,
+        w.wheel,
+        inputs.law.as_argument(plan.duration),
+        plan.duration,
+        w.irregularities[0],
+        "envelope",
+    )
+    kw = dict(start_position=plan.start_position - w.offset, output_step=plan.output_step, contact_filter=True)
+    best = {}
+    for name, fn in (("simulate_contact", simulate_contact), ("contact_forces", contact_forces)):
+        best[name] = min(_wall(lambda: fn(*a, **kw)) for _ in range(5))
+    out["per wheel"] = best
     print("SPLIT " + json.dumps(out))
     return 0
 
@@ -381,25 +377,17 @@ def split() -> int:
     for k, v in imports.items():
         print(f"     {k:48s} {v:6.3f} s")
     print(f"     {'sum':48s} {sum(imports.values()):6.3f} s")
-    runs: dict = {"steps": [], "steps-no-overlap": []}
-    loads = []
-    for _ in range(3):  # alternately; the fastest fresh process of each is kept (the machine is shared)
-        for case in runs:
-            r, load = child(case)
-            runs[case].append(r)
-            loads.append(load)
-    steps, base = (min(runs[c], key=lambda r: r["fresh"]["total"]) for c in runs)
+    runs, loads = [], []
+    for _ in range(3):  # the fastest of three fresh processes is kept (the machine is shared)
+        r, load = child("steps")
+        runs.append(r)
+        loads.append(load)
+    steps = min(runs, key=lambda r: r["fresh"]["total"])
     print(
-        f"   steps, fastest of 3 fresh processes each (load {min(loads):.1f}-{max(loads):.1f}) "
-        "| fresh | warm | warm, serial | fresh, xarray imported after the runs"
+        f"   steps [s], fastest of 3 fresh processes (load {min(loads):.1f}-{max(loads):.1f}) | fresh | warm | warm, serial"
     )
     for k in steps["fresh"]:
-        print(
-            f"     {k:48s} {steps['fresh'][k]:6.3f} | {steps['warm'][k]:6.3f} | {steps['warm, serial'][k]:6.3f} | {base['fresh'][k]:6.3f}"
-        )
-    print(
-        f"   xarray imported while the wheels run vs after them: {base['fresh']['total'] / steps['fresh']['total']:.2f}x faster (fresh total)"
-    )
+        print(f"     {k:48s} {steps['fresh'][k]:6.3f} | {steps['warm'][k]:6.3f} | {steps['warm, serial'][k]:6.3f}")
     pw = steps["per wheel"]
     print(
         f"   one flat wheel's run (warm, best of 5): with its Dataset (simulate_contact) {pw['simulate_contact'] * 1e3:.1f} ms, "

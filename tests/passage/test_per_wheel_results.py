@@ -11,7 +11,7 @@ import railvib
 from railvib.interaction import simulate_contact
 from railvib.irregularity import FreshFlat, RailRoughness
 from railvib.passage import ModelOptions, SamplingOptions, Train, simulate_passage
-from railvib.passage.interactions import WheelJob, _run_wheel, run_interactions
+from railvib.passage.interactions import WheelJob, _run_wheel
 from railvib.passage.train import SingleAxle
 from railvib.track.rational import RationalTrack
 from railvib.vehicle import manchester_benchmark
@@ -39,24 +39,6 @@ def test_run_wheel_returns_owned_arrays_equal_to_simulate_contact(track2dof, mod
         assert r[key].base is None and r[key].flags.c_contiguous  # no view of a larger block
         np.testing.assert_array_equal(r[key], ref[key].values)
     assert r["peak_contact_force"] == ref.attrs["peak_contact_force"]
-
-
-def test_while_waiting_runs_once_in_the_calling_thread_with_the_jobs_on_the_pool(track2dof):
-    import threading
-
-    wheel = manchester_benchmark().wheel()
-    job = WheelJob(track2dof, wheel, 20.0, 0.05, FreshFlat(0.04, 0.3), "radial", None, None, 0.0, DT, True)
-    calls: list = []
-
-    def note():
-        calls.append(threading.get_ident())
-
-    serial = run_interactions([job, job], parallel="serial", while_waiting=note)
-    assert calls == []  # nothing to overlap when the calling thread runs the jobs itself
-    threaded = run_interactions([job, job], parallel="threads", workers=2, while_waiting=note)
-    assert calls == [threading.get_ident()]
-    for a, b in zip(serial, threaded):
-        np.testing.assert_array_equal(a["contact_force"], b["contact_force"])
 
 
 def test_passage_forces_are_the_wheels_runs_and_roughness_time_is_reported(track2dof):
@@ -92,3 +74,36 @@ def test_passage_forces_are_the_wheels_runs_and_roughness_time_is_reported(track
         )
         np.testing.assert_array_equal(ds["contact_force"].values[j], ref["contact_force"].values)
         np.testing.assert_array_equal(ds["contact_position"].values[j], ref["contact_position"].values)
+
+
+@pytest.mark.parametrize("parallel", ["serial", "threads", "processes"])
+def test_time_grid_is_the_first_wheels_whichever_run_finishes_first(track2dof, parallel):
+    # two flats whose default steps differ (h = 12.5 and 16.8 µs): their runs' output grids
+    # t_k = k·(n_sub·h) differ in the last bit, so the passage takes the first wheel's, not the
+    # grid of whichever run ends first (wheel 1's run is the shorter one)
+    from railvib.interaction.simulate import contact_forces
+    from railvib.passage import ExecutionOptions, ResponseOptions
+    from railvib.passage.simulate import passage_inputs, plan_passage, resolve_model, run_wheels
+
+    wheel = manchester_benchmark().wheel()
+    train = Train((SingleAxle(wheel, 2.0),) * 2, {0: (FreshFlat(0.005, 0.3),), 1: (FreshFlat(0.08, 0.4),)})
+    inputs = passage_inputs(TRACK, train, 20.0, [0.0])
+    setup = resolve_model(inputs, ModelOptions(track2dof=track2dof), ResponseOptions(), True)
+    sampling = SamplingOptions(output_step=2e-4, lead_in=2.0, lead_out=2.0)
+    plan = plan_passage(TRACK, train, inputs.law, inputs.sensors, track2dof=track2dof, sampling=sampling)
+    forces = run_wheels(inputs, setup, plan, None, ExecutionOptions(parallel=parallel, workers=2))
+    grids = [
+        contact_forces(
+            track2dof,
+            wheel,
+            20.0,
+            plan.duration,
+            w.irregularities[0],
+            "radial",
+            start_position=float(x0),
+            output_step=plan.output_step,
+        ).time
+        for w, x0 in zip(inputs.wheels, forces.initial_position)
+    ]
+    assert not np.array_equal(grids[0], grids[1])  # what makes the order matter
+    assert np.array_equal(forces.time, grids[0])

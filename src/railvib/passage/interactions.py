@@ -127,7 +127,6 @@ def run_interactions(
     workers: int | None = None,
     progress: Callable[[int], Any] | None = None,
     on_result: Callable[[int, dict], Any] | None = None,
-    while_waiting: Callable[[], Any] | None = None,
 ) -> list[Any]:
     """Run interaction jobs serially, on a thread pool or on a process pool; results in order.
 
@@ -138,9 +137,7 @@ def run_interactions(
     ``on_result(i, result)``, if given, is called in the calling thread as job ``i`` finishes,
     and what it returns is kept in place of the result (so a caller can move the arrays into
     its own storage as they arrive instead of holding every wheel's arrays at once).
-    ``progress(1)`` is called as each job finishes. ``while_waiting()``, if given, is called in
-    the calling thread once every job is on a pool (not when serial), before the first result is
-    awaited: work for the next step that then overlaps the runs instead of following them.
+    ``progress(1)`` is called as each job finishes.
     """
     parallel = check_choice("parallel", parallel, ("serial", "threads", "processes"))
     n = len(jobs)
@@ -161,8 +158,6 @@ def run_interactions(
     with _executor(parallel, min(workers, n)) as pool:
         futures = {pool.submit(_run_wheel, jobs[i]): i for i in range(n)}
         try:
-            if while_waiting is not None:
-                while_waiting()
             for fut in as_completed(futures):
                 i = futures.pop(fut)
                 keep(i, fut.result())

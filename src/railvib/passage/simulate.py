@@ -31,7 +31,7 @@ from railvib.passage.kinematics import SpeedLaw
 from railvib.passage.options import ExecutionOptions, ModelOptions, ResponseOptions, SamplingOptions
 from railvib.passage.superpose import QUANTITIES, WEB_BRIDGE_SPACING, superpose
 from railvib.passage.train import Train, TrainWheel
-from railvib.results import load_backend, passage_dataset, variable_attrs
+from railvib.results import passage_dataset, variable_attrs
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -386,8 +386,19 @@ def run_wheels(
 
     # Each wheel's force and position rows are copied into the (wheel, time) arrays as its run
     # finishes and then dropped, so that at most the runs in flight hold arrays of their own.
+    # The time grid is the first job's (the same for all but rounding when their steps differ),
+    # whatever the order the runs finish in; the wheels not integrated are filled in when it
+    # arrives, while the other runs go on (numpy fills without the GIL; 0.1 s of first-touch
+    # page faults in a new process for 32 wheels at 25.6 kHz).
     n_w = len(wheels)
     store: dict[str, Any] = {}
+
+    def fill_static(time: np.ndarray) -> None:
+        distance = law.distance(time)
+        for j, w in enumerate(wheels):
+            if not setup.integrate[j]:
+                store["force"][j] = w.wheel.static_load
+                store["position"][j] = x0[j] + distance
 
     def take(i: int, r: dict) -> dict:
         j = job_wheel[i]
@@ -398,39 +409,30 @@ def run_wheels(
             store["position"] = np.empty((n_w, t_r.size))
         elif t_r.shape != store["time"].shape or not np.allclose(t_r, store["time"], rtol=0, atol=1e-12):
             raise RuntimeError("interaction runs returned different time grids")  # pragma: no cover
+        if i == 0:
+            store["time"] = t_r
+            fill_static(t_r)
         store["force"][j] = r.pop("contact_force")
         store["position"][j] = r.pop("contact_position")
         return r
 
     t = _time.perf_counter()
-    # the calling thread imports xarray for the Datasets to come while the pool integrates
-    # (GIL-bound import beside the nogil loops: benchmarks/README.md, interaction step)
     results = run_interactions(
-        jobs,
-        parallel=execution.parallel,
-        workers=execution.workers,
-        progress=tick,
-        on_result=take,
-        while_waiting=load_backend,
+        jobs, parallel=execution.parallel, workers=execution.workers, progress=tick, on_result=take
     )
     seconds = _time.perf_counter() - t
 
-    if "time" in store:
-        time, force, position = store.pop("time"), store.pop("force"), store.pop("position")
-    else:
+    if not jobs:
         n = max(1, int(round(plan.duration / plan.output_step))) + 1
-        time = np.arange(n) * (plan.duration / (n - 1))  # the grid simulate_contact would use
-        force = np.empty((n_w, n))
-        position = np.empty((n_w, n))
-    distance = law.distance(time)
+        store["time"] = np.arange(n) * (plan.duration / (n - 1))  # the grid simulate_contact would use
+        store["force"] = np.empty((n_w, n))
+        store["position"] = np.empty((n_w, n))
+        fill_static(store["time"])
+    time, force, position = store.pop("time"), store.pop("force"), store.pop("position")
     lost = np.zeros(n_w, dtype=bool)
     lost_dur = np.zeros(n_w)
     peak = np.array([w.wheel.static_load for w in wheels], dtype=float)
     step = np.full(n_w, np.nan)
-    for j, w in enumerate(wheels):
-        if not setup.integrate[j]:
-            force[j] = w.wheel.static_load
-            position[j] = x0[j] + distance
     for r, j in zip(results, job_wheel):
         lost[j] = r["lost_contact"]
         lost_dur[j] = r["loss_of_contact_duration"]

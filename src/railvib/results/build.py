@@ -20,17 +20,7 @@ __all__ = [
     "windows_dataset",
     "receptance_dataset",
     "schema_problems",
-    "load_backend",
 ]
-
-
-def load_backend() -> None:
-    """Import xarray and what its first Variable imports (dask, when installed) ahead of the
-    first Dataset, e.g. in a thread that would otherwise wait (0.6 s in a fresh process)."""
-    import numpy as np
-    import xarray as xr
-
-    xr.Variable(("time",), np.zeros(1))  # xarray's duck-array check imports dask here
 
 
 def _variable(kind: str, name: str, values, extra: Mapping | None):
