@@ -12,7 +12,6 @@ from numba import njit
 
 __all__ = [
     "lagrange4_weights",
-    "project_loads",
     "project_segment",
     "rank_products",
     "path_steps",
@@ -66,43 +65,6 @@ def _cubic_weights(u, force):
     w2 = -(p + 1.0) * p * (p - 2.0) / 2.0 * force
     w3 = (p + 1.0) * p * (p - 1.0) / 6.0 * force
     return i, w0, w1, w2, w3
-
-
-@njit(cache=True, nogil=True)
-def project_loads(sensor_x, load_x, load_f, x0, dx, spatial, tail, out):
-    """``out[m, r] = Σ_j F_j[m] a_r(x_s − x_j[m])`` for one sensor (and the tail in column R).
-
-    Parameters
-    ----------
-    sensor_x : float
-        Sensor position [m].
-    load_x, load_f : 2-D arrays (n_loads, n_time)
-        Load positions [m] and forces [N].
-    x0, dx : float
-        Kernel grid origin and step [m].
-    spatial : 2-D array (n_grid, R)
-        Spatial factors.
-    tail : 1-D array (n_grid,) or size 0
-        Spatial factor of the analytic tail.
-    out : 2-D array (n_time, R + has_tail), zeroed, accumulated into.
-    """
-    n_grid, rank = spatial.shape
-    has_tail = tail.size > 0
-    n_loads, n_time = load_x.shape
-    for j in range(n_loads):
-        for m in range(n_time):
-            force = load_f[j, m]
-            if force == 0.0:
-                continue
-            i, w0, w1, w2, w3 = _cubic_weights((sensor_x - load_x[j, m] - x0) / dx, force)
-            if i < 0 or i + 3 >= n_grid:
-                continue
-            for r in range(rank):
-                out[m, r] += (
-                    w0 * spatial[i, r] + w1 * spatial[i + 1, r] + w2 * spatial[i + 2, r] + w3 * spatial[i + 3, r]
-                )
-            if has_tail:
-                out[m, rank] += w0 * tail[i] + w1 * tail[i + 1] + w2 * tail[i + 2] + w3 * tail[i + 3]
 
 
 @njit(cache=True, nogil=True)
@@ -171,24 +133,27 @@ def project_segment(sensor_x, sensor_w, load_x, load_f, x0, dx, spatial, start, 
 
 
 @njit(cache=True, nogil=True)
-def rank_products(g_spec, k_spec, out):
-    """``out[q, f] = Σ_r g_spec[r, f] k_spec[q, r, f]``: the rank sum of one segment's spectra.
+def rank_products(g_spec, k_spec, r0, out):
+    """``out[q, f] += Σ_i g_spec[i, f] k_spec[q, r0 + i, f]``: part of the rank sum of one
+    segment's spectra (ranks ``r0 … r0 + len(g_spec) − 1``).
 
     Parameters
     ----------
-    g_spec : 2-D complex array (R, n_freq)
-        Spectra of the segment's products, one row per rank.
+    g_spec : 2-D complex array (n_ranks, n_freq)
+        Spectra of the segment's products, one row per rank of the block.
     k_spec : 3-D complex array (n_quantities, R, n_freq)
         Spectra of each quantity's temporal factors.
+    r0 : int
+        Rank of the block's first row.
     out : 2-D complex array (n_quantities, n_freq)
-        Overwritten.
+        Accumulated into.
     """
-    n_q, rank, n_f = k_spec.shape
-    out[:] = 0.0
-    for r in range(rank):
+    n_q = k_spec.shape[0]
+    n_r, n_f = g_spec.shape
+    for i in range(n_r):
         for q in range(n_q):
             for f in range(n_f):
-                out[q, f] += g_spec[r, f] * k_spec[q, r, f]
+                out[q, f] += g_spec[i, f] * k_spec[q, r0 + i, f]
 
 
 @njit(cache=True, nogil=True)

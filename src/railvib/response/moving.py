@@ -75,6 +75,7 @@ _FORCE_ROLL_OFF = 0.5  # width of the forces' low-pass roll-off before decimatio
 _SEGMENT_LAGS = 4  # overlap-save segments of about this many kernel lengths
 _MIN_SEGMENT = 2048  # [samples] shortest segment
 _CHUNK = 256  # [samples] rows of the float64 scratch of a segment's projection
+_FFT_BLOCK_BYTES = 8e6  # [bytes] largest spectrum block of a segment's FFT (kept in cache, off mmap)
 _THREADS = 2  # threads over the segments (numba and FFT release the GIL; same bits as one)
 
 
@@ -245,13 +246,16 @@ def convolve_loads(
         return out
 
     band = _doppler_band(kernel, load_x)
+    spectra_cache: dict = {}
     dyn_force, rows = force, np.arange(force.shape[0])
     speed = _common_speed(kernel, load_x) if decimate else None
     keep = slice(0, n_time) if keep is None else keep
     if speed is not None and keep.start >= kernel.n_causal and keep.stop <= n_time - kernel.n_acausal:
         # Each load's first force, held, at one speed: the same unit passage for every load,
         # shifted (_steady_passage); the rest, the wheels whose force changes, summed directly.
-        steady = _steady_passage(kernel, quantities, force[:, 0], load_x[:, 0], speed, points, weights, n_time)
+        steady = _steady_passage(
+            kernel, quantities, force[:, 0], load_x[:, 0], speed, points, weights, n_time, spectra_cache
+        )
         if steady is not None:
             _add(out, steady)
             dyn_force = force - force[:, :1]
@@ -264,8 +268,12 @@ def convolve_loads(
             f_d, x_d = _decimate_loads(kernel, f_d, x_d, dec, band)
         n_neg, n_pos = kernel.n_acausal // dec, kernel.n_causal // dec
         lag_index = kernel.n_acausal + dec * np.arange(-n_neg, n_pos + 1)
-        temporal = {q: kernel.temporal[q][:, lag_index] for q in quantities}
-        _add(out, _rank_sum(kernel, temporal, n_neg, f_d, x_d, points, weights, dec * dt, dec, n_time))
+        if dec == 1:  # the factors themselves: the steady passage's segment spectra serve again
+            temporal = {q: kernel.temporal[q] for q in quantities}
+        else:
+            temporal = {q: kernel.temporal[q][:, lag_index] for q in quantities}
+        part = _rank_sum(kernel, temporal, n_neg, f_d, x_d, points, weights, dec * dt, dec, n_time, spectra_cache)
+        _add(out, part)
     if kernel.tail_spatial is not None:
         _add_tail(out, kernel, force, load_x, points, weights, orders)
     return out
@@ -276,7 +284,9 @@ def _add(out: dict, part: dict) -> None:
         out[q] += part[q]
 
 
-def _rank_sum(kernel: TrackKernel, temporal, n_neg, force, load_x, points, weights, step, dec, n_full) -> dict:
+def _rank_sum(
+    kernel: TrackKernel, temporal, n_neg, force, load_x, points, weights, step, dec, n_full, spectra_cache=None
+) -> dict:
     """``−step Σ_r b_{q,r} ∗ g_r`` per sensor at the rate ``1/step``, brought to ``dec/step``.
 
     Overlap-save over segments a few kernel lengths long (a power of two): the products
@@ -306,7 +316,10 @@ def _rank_sum(kernel: TrackKernel, temporal, n_neg, force, load_x, points, weigh
         Ratio of the full rate to this one.
     n_full : int
         Number of samples of the full-rate result.
+    spectra_cache : dict, optional
+        The kernel spectra of the segments, kept here for another call with the same factors.
     """
+    import queue
     from concurrent.futures import ThreadPoolExecutor
 
     import scipy.fft as sfft
@@ -325,26 +338,46 @@ def _rank_sum(kernel: TrackKernel, temporal, n_neg, force, load_x, points, weigh
         sfft.next_fast_len(hi - lo + n_lags - 1, real=True),
     )
     hop = n_seg - n_lags + 1
-    spectra = np.empty((len(quantities), rank, n_seg // 2 + 1), dtype=complex)
-    for i, q in enumerate(quantities):
-        b = np.zeros((rank, n_seg))
-        b[:, :n_lags] = temporal[q]
-        spectra[i] = sfft.rfft(b, axis=1, workers=_FFT_WORKERS)
+    key = (n_seg, n_neg, *(id(temporal[q]) for q in quantities))
+    if spectra_cache is None or key not in spectra_cache:
+        spectra = np.empty((len(quantities), rank, n_seg // 2 + 1), dtype=complex)
+        for i, q in enumerate(quantities):
+            b = np.zeros((rank, n_seg))
+            b[:, :n_lags] = temporal[q]
+            spectra[i] = sfft.rfft(b, axis=1, workers=_FFT_WORKERS)
+        if spectra_cache is not None:
+            spectra_cache[key] = spectra
+    spectra = spectra_cache[key] if spectra_cache is not None else spectra
     force = np.ascontiguousarray(force, dtype=float)
     load_x = np.ascontiguousarray(load_x, dtype=float)
     spatial, x0, dx = kernel.spatial, float(kernel.x_grid[0]), kernel.x_step
     acc = np.zeros((len(quantities), points.shape[0], hi - lo))
 
+    # Scratch reused by every segment (one set per thread), and the FFTs taken in blocks of
+    # rows of at most _FFT_BLOCK_BYTES: arrays of fresh pages per segment (large allocations
+    # are mapped anew each time) cost more than the arithmetic.
+    rows = max(1, min(rank, int(_FFT_BLOCK_BYTES // (16 * (n_seg // 2 + 1)))))
+    scratch: queue.SimpleQueue = queue.SimpleQueue()
+    for _ in range(_THREADS):
+        scratch.put(
+            (np.empty((rank, n_seg)), np.empty((_CHUNK, rank)), np.empty((len(quantities), n_seg // 2 + 1), complex))
+        )
+
     def segment(item):
         s, n0 = item
         xs, ws = np.ascontiguousarray(points[s], dtype=float), np.ascontiguousarray(weights[s], dtype=float)
-        g = np.empty((rank, n_seg))
-        if not _numba.project_segment(xs, ws, load_x, force, x0, dx, spatial, n0 - n_pos, np.empty((_CHUNK, rank)), g):
-            return  # no load within the kernel's reach over this segment
-        summed = np.empty((len(quantities), n_seg // 2 + 1), dtype=complex)
-        _numba.rank_products(sfft.rfft(g, axis=1, workers=1), spectra, summed)
-        n_keep = min(hop, hi - n0)
-        acc[:, s, n0 - lo : n0 - lo + n_keep] = sfft.irfft(summed, n=n_seg, axis=1)[:, n_lags - 1 : n_lags - 1 + n_keep]
+        g, buf, summed = scratch.get()
+        try:
+            if not _numba.project_segment(xs, ws, load_x, force, x0, dx, spatial, n0 - n_pos, buf, g):
+                return  # no load within the kernel's reach over this segment
+            summed[:] = 0.0
+            for r0 in range(0, rank, rows):
+                _numba.rank_products(sfft.rfft(g[r0 : r0 + rows], axis=1, workers=1), spectra, r0, summed)
+            n_keep = min(hop, hi - n0)
+            z = sfft.irfft(summed, n=n_seg, axis=1)
+            acc[:, s, n0 - lo : n0 - lo + n_keep] = z[:, n_lags - 1 : n_lags - 1 + n_keep]
+        finally:
+            scratch.put((g, buf, summed))
 
     items = [(s, n0) for s in range(points.shape[0]) for n0 in range(lo, hi, hop)]
     with ThreadPoolExecutor(_THREADS) as pool:
@@ -434,7 +467,9 @@ def _common_speed(kernel: TrackKernel, load_x) -> float | None:
     return float(per_sample) / kernel.time_step if departure <= 1e-3 * kernel.x_step else None
 
 
-def _steady_passage(kernel: TrackKernel, quantities, force0, x0, speed, points, weights, n_time) -> dict | None:
+def _steady_passage(
+    kernel: TrackKernel, quantities, force0, x0, speed, points, weights, n_time, spectra_cache=None
+) -> dict | None:
     """The loads' steady part at one constant speed: one unit passage, shifted for every load.
 
     A load of constant force ``c_j`` moving at ``v`` for ever gives at a point ``p`` the
@@ -459,6 +494,8 @@ def _steady_passage(kernel: TrackKernel, quantities, force0, x0, speed, points, 
         As in :func:`_rank_sum`.
     n_time : int
         Samples of the result.
+    spectra_cache : dict, optional
+        Passed to :func:`_rank_sum`.
 
     References
     ----------
