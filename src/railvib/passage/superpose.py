@@ -77,26 +77,37 @@ def superpose(
     resp = rail_response(track, time, force, position, sensors, quantities=rail_q, **kernel)
     # how the rail response was computed (damping, band limit, kernel accuracy) travels along
     attrs = {k: v for k, v in resp.attrs.items() if k == "damping" or k.startswith(("kernel_", "band_limit"))}
-    signals = {}
+    signals = {q: _response_values(resp, q, sensors.size, time.size) for q in quantities if q in RAIL_QUANTITIES}
+    # the quantities of one closed-form kernel in one pass (foot strain and web shear share theirs)
+    groups: dict[str, list[str]] = {}
     for q in quantities:
-        if q in RAIL_QUANTITIES:
-            signals[q] = _response_values(resp, q, sensors.size, time.size)
-        else:
-            signals[q] = _track_quantity(track, time, force, position, sensors, q, kernel, bridge_spacing)
-    return signals, attrs
+        if q not in RAIL_QUANTITIES:
+            groups.setdefault(_KERNEL_OF[q], []).append(q)
+    for group in groups.values():
+        signals.update(_track_quantities(track, time, force, position, sensors, group, kernel, bridge_spacing))
+    return {q: signals[q] for q in quantities}, attrs
 
 
-def _track_quantity(
+#: The closed-form kernel (:class:`~railvib.track.quantities.ResponseTrack` response) of each
+#: quantity other than the rail's displacement and its derivatives.
+_KERNEL_OF = {
+    "foot_bending_strain": "rail_foot_bending_strain",
+    "web_shear_strain": "rail_foot_bending_strain",
+    "sleeper_acceleration": "sleeper",
+}
+
+
+def _track_quantities(
     track: Any,
     time: np.ndarray,
     force: np.ndarray,
     position: np.ndarray,
     sensors: np.ndarray,
-    quantity: str,
+    quantities: Sequence[str],
     kernel: Mapping[str, Any],
     bridge_spacing: np.ndarray | None = None,
-) -> np.ndarray:
-    """(sensor, time) signal of a quantity that needs a kernel other than the rail's displacement.
+) -> dict[str, np.ndarray]:
+    """(sensor, time) signals of quantities that share one kernel other than the rail's displacement.
 
     The foot bending strain and the sleeper acceleration come from kernels of their own closed
     forms (:mod:`railvib.track.quantities`, a :class:`~railvib.track.quantities.ResponseTrack`
@@ -104,7 +115,8 @@ def _track_quantity(
     damping and band limit as the rail signals; the web shear strain from the foot strain at
     the two ends of the bridge: ``γ = Q/(I t_w G) · (M(x + s/2) − M(x − s/2)) / s`` with
     ``M = EI ε_foot / c_f`` and ``s`` the bridge's spacing (``bridge_spacing`` per sensor,
-    :data:`WEB_BRIDGE_SPACING` by default).
+    :data:`WEB_BRIDGE_SPACING` by default), summed as a two-point stencil. The quantities of
+    one kernel (foot and web strain) are one call, each sensor a stencil of two points.
 
     References
     ----------
@@ -114,20 +126,33 @@ def _track_quantity(
     from railvib.response import rail_response
     from railvib.track.quantities import ResponseTrack, get_rail_section
 
-    tagged = ResponseTrack.of(track, "sleeper" if quantity == "sleeper_acceleration" else "rail_foot_bending_strain")
-    slot = "acceleration" if quantity == "sleeper_acceleration" else "displacement"
+    response = _KERNEL_OF[quantities[0]]
+    tagged = ResponseTrack.of(track, response)
+    slot = "acceleration" if response == "sleeper" else "displacement"
     x = np.asarray(sensors, dtype=float)
-    s = np.full(x.size, WEB_BRIDGE_SPACING) if bridge_spacing is None else np.asarray(bridge_spacing, dtype=float)
-    stencil = None
-    if quantity == "web_shear_strain":  # (ε(x + s/2) − ε(x − s/2)) / s, summed in one pass
-        stencil = (np.stack([0.5 * s, -0.5 * s], axis=1), np.stack([1.0 / s, -1.0 / s], axis=1))
-    r = rail_response(tagged, time, force, position, x, quantities=(slot,), stencil=stencil, **kernel)
-    values = _response_values(r, slot, x.size, np.asarray(time).size)
-    if quantity != "web_shear_strain":
-        return values
-    sec = get_rail_section(track.rail_section)  # the track's rail
-    moment_per_strain = track.bending_stiffness / sec.foot_distance
-    return np.asarray(values * moment_per_strain * sec.shear_strain_per_force)
+    n = x.size
+    s = np.full(n, WEB_BRIDGE_SPACING) if bridge_spacing is None else np.asarray(bridge_spacing, dtype=float)
+    offsets, weights = [], []
+    for q in quantities:
+        if q == "web_shear_strain":  # (ε(x + s/2) − ε(x − s/2)) / s
+            offsets.append(np.stack([0.5 * s, -0.5 * s], axis=1))
+            weights.append(np.stack([1.0 / s, -1.0 / s], axis=1))
+        else:  # the point itself (a second point of weight 0, so that every sensor has two)
+            offsets.append(np.zeros((n, 2)))
+            weights.append(np.tile([1.0, 0.0], (n, 1)))
+    stencil = (np.concatenate(offsets), np.concatenate(weights))
+    r = rail_response(
+        tagged, time, force, position, np.tile(x, len(quantities)), quantities=(slot,), stencil=stencil, **kernel
+    )
+    values = _response_values(r, slot, n * len(quantities), np.asarray(time).size)
+    out = {}
+    for i, q in enumerate(quantities):
+        v = values[i * n : (i + 1) * n]
+        if q == "web_shear_strain":
+            sec = get_rail_section(track.rail_section)  # the track's rail
+            v = v * (track.bending_stiffness / sec.foot_distance) * sec.shear_strain_per_force
+        out[q] = np.asarray(v)
+    return out
 
 
 def _response_values(resp: Any, quantity: str, n_sensor: int, n_time: int) -> np.ndarray:
