@@ -83,6 +83,7 @@ def test_demo_example_file_is_the_built_in_demo():
         (lambda d: d["speed"].update(speed_kmh=0.0), "speed.speed_kmh"),
         (lambda d: d["wheels"][0]["irregularities"][0].update(length_mm=1000.0), "wheels.0.irregularities.0.length_mm"),
         (lambda d: d.update(rail_roughness={"kind": "random", "levels_db": [1.0]}), "rail_roughness"),
+        (lambda d: d.update(model={"rail": "bernoulli"}), "model.rail"),
     ],
     ids=[
         "typo",
@@ -93,6 +94,7 @@ def test_demo_example_file_is_the_built_in_demo():
         "zero-speed",
         "flat-too-long",
         "roughness-incomplete",
+        "unknown-rail",
     ],
 )
 def test_bad_scenarios_fail_naming_the_field(change, field):
@@ -155,3 +157,17 @@ def test_a_run_plans_its_record_once_and_records_that_plan(monkeypatch):
     plan = prepared.plan
     assert ds.attrs["start_position"] == plan.start_position and ds.attrs["lead_in"] == plan.lead_in
     assert float(ds["time"][-1]) == pytest.approx(plan.duration, rel=1e-12)
+
+
+@pytest.mark.parametrize("rail, expected", [(None, "euler"), ("timoshenko", "timoshenko"), ("euler", "euler")])
+def test_model_rail_key_chooses_the_kernels_rail(rail, expected):
+    # "auto" (the default profile's rule): the Euler rail below the track's Timoshenko frequency
+    # (1.63 kHz on mpe2017; this record's band is 500 Hz); the key overrides the rule
+    data = tomllib.loads(SMALL)
+    if rail is not None:
+        data["model"] = {"rail": rail}
+    sc = parse_scenario(data)
+    assert sc.model.rail == (rail or "auto")
+    ds = run_scenario(sc)
+    assert ds.attrs["kernel_rail"] == expected
+    assert ds.attrs["rail"] == (rail or "auto")

@@ -21,6 +21,7 @@ from railvib.passage.options import ExecutionOptions, ModelOptions, ResponseOpti
 from railvib.passage.simulate import PassagePlan, plan_passage
 from railvib.passage.superpose import QUANTITIES
 from railvib.passage.train import Train
+from railvib.profiles import get_profile
 from railvib.scenario.errors import MM_KEYS, as_key
 from railvib.scenario.schema import AcquisitionConfig, PassageScenario, SensorsConfig, passage_quantity
 
@@ -245,7 +246,7 @@ def passage_arguments(
         sensor_names=names,
         rail_roughness=roughness,
         model=ModelOptions(
-            profile=m.profile,
+            profile=get_profile(m.profile).replace(rail=m.rail),
             track2dof=track2dof,
             contact_geometry=m.contact_geometry,
             contact_filter=m.contact_filter,
@@ -266,6 +267,7 @@ def passage_arguments(
             "fit_report": fit_report(track2dof),
             # the model choices, as plain attrs
             "damping": m.damping,
+            "rail": m.rail,
             "contact_geometry": m.contact_geometry,
             "track_model": m.track_model,
             "fit_fmin": m.fit_fmin,

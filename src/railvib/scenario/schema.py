@@ -362,21 +362,23 @@ class SamplingConfig(ScenarioModel):
 
 
 #: Keys of ``[model]`` whose default comes from the model profile (:mod:`railvib.profiles`).
-_PROFILE_KEYS = ("track_model", "contact_geometry", "damping", "fit_fmin", "fit_fmax", "contact_filter")
+_PROFILE_KEYS = ("track_model", "contact_geometry", "damping", "rail", "fit_fmin", "fit_fmax", "contact_filter")
 
 
 class ModelConfig(ScenarioModel):
     """``[model]``: model profile, contact geometry, response damping, 2-DOF fit band [Hz], how wheels are run.
 
     ``profile`` (``"default"`` or ``"paper"``, :func:`railvib.profiles.get_profile`) gives the
-    defaults of ``track_model``, ``contact_geometry``, ``damping``, ``fit_fmin``, ``fit_fmax``
-    and ``contact_filter``; a key given explicitly overrides the profile's value.
+    defaults of ``track_model``, ``contact_geometry``, ``damping``, ``rail``, ``fit_fmin``,
+    ``fit_fmax`` and ``contact_filter``; a key given explicitly overrides the profile's value.
     """
 
     profile: Literal["default", "paper"] = "default"
     track_model: Literal["continuous", "2dof"] | None = None
     contact_geometry: Literal["radial", "envelope"] | None = None
     damping: Literal["hysteretic", "viscous", "causal"] | None = None
+    #: rail beam of the response kernel (:meth:`railvib.track.ContinuousTrack.rail_for_band`)
+    rail: Literal["auto", "euler", "timoshenko"] | None = None
     band_limit: Literal["auto", "causal", "zero_phase", "linear_phase"] = "auto"
     max_frequency: _FREQUENCY | None = None
     fit_fmin: _FREQUENCY | None = None
