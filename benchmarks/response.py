@@ -191,6 +191,13 @@ def _issue9_child(spec: str) -> None:
         track, train = build(8, rough=False)
         keys = {"max_frequency": case["band"], "band_limit": case["band_limit"]} if case["band"] else {}
         args = (track, train, 100 / 3.6, np.array([0.0, 2.5, 5.0]))
+        if case.get("issue_case"):  # the issue's own: 4 coaches, 140 km/h, a 40 mm rounded flat, 4 sensors
+            from railvib.irregularity import RoundedFlat
+            from railvib.passage import Train
+            from railvib.vehicle import manchester_benchmark
+
+            train = Train((manchester_benchmark(),) * 4, {5: (RoundedFlat(0.04, position=0.5),)})
+            args = (track, train, 140 / 3.6, np.array([0.0, 2.0, 4.0, 6.0]))
         from railvib.profiles import get_profile
 
         profile = get_profile("default").replace(rail=case.get("rail", "auto"))
@@ -201,6 +208,8 @@ def _issue9_child(spec: str) -> None:
         )
         if case.get("quantities") == "rail":  # the rail's displacement, velocity and acceleration
             opts["quantities"] = ("displacement", "velocity", "acceleration")
+        elif case.get("quantities") == "acceleration":
+            opts["quantities"] = ("acceleration",)
         if case.get("warm"):
             simulate_passage(*args, **opts)  # builds the kernel (and numba caches) for the next process
         else:
@@ -301,7 +310,12 @@ def issue9() -> None:
             "  baseline: default band (500 Hz causal), 10 kHz, all six",
             {"kind": "passage", "fs": 10_000.0, "band": None},
         ),
+        (  # was 122 s and 2.5 GB when the issue was filed (then a zero-phase hysteretic kernel)
+            "  the issue's case: 4 coaches, 140 km/h, 2 kHz at 10 kHz, acc.",
+            {**wide, "fs": 10_000.0, "band": 2000.0, "quantities": "acceleration", "issue_case": True},
+        ),
     ]
+    baseline = passages[3][0]
     timed = {}
     for label, case in passages:
         _issue9_run({**case, "warm": True}, env)  # builds and stores the kernel: the budget is "once it exists"
@@ -319,7 +333,7 @@ def issue9() -> None:
         f"budget passage <= 5 s once the kernel exists: wall {p['wall']:.2f} s ({p['wall'] / 5:.2f} of it; "
         f"{p['wall'] + p['start_up']:.2f} s with the process start-up), CPU {p['cpu']:.2f} s "
         f"-> {'holds' if p['wall'] <= 5 else 'DOES NOT HOLD'}; ratio to the default band: "
-        f"{p['wall'] / timed[passages[-1][0]]['wall']:.2f}x wall"
+        f"{p['wall'] / timed[baseline]['wall']:.2f}x wall"
     )
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
