@@ -100,7 +100,7 @@ def _check_loads(force, load_position, n_time):
         raise RailvibInputError("load_position", x, f"the shape of force {f.shape} (got {x.shape})")
     if f.shape[-1] != n_time:
         raise RailvibInputError("force", f, f"{n_time} samples along time, like time (got {f.shape[-1]})")
-    return np.atleast_2d(f).astype(float), np.atleast_2d(x).astype(float)
+    return np.atleast_2d(f), np.atleast_2d(x)  # float already (check_array), not copied
 
 
 def _check_sensors(sensors):
