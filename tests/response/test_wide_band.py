@@ -23,7 +23,7 @@ T_IMPACT = 0.05  # [s]
 
 def _impact_response(fs):
     track = get_track_preset(DEFAULT_TRACK_PRESET)
-    n = int(round(0.5 * fs))  # long enough for the Timoshenko kernel (±0.31 s) to decay
+    n = int(round(0.5 * fs))  # long enough for the Timoshenko kernel (0…82 ms) to decay
     t = np.arange(n) / fs
     force = 1e5 * np.exp(-0.5 * ((t - T_IMPACT) / SIGMA) ** 2)
     ds = rail_response(
