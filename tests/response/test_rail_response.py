@@ -378,12 +378,13 @@ def test_fast_scheme_in_short_segments_equals_direct_sum(track, damping, monkeyp
 
 
 @pytest.mark.parametrize("damping", ["causal", "hysteretic"])
-@pytest.mark.parametrize("speed", [25.0, -18.0])
+@pytest.mark.parametrize("speed", [25.3, -18.0])
 def test_steady_passage_equals_direct_sum(track, damping, speed, monkeypatch):
     # A train at one constant speed: the loads' held forces are one unit passage shifted per
-    # load and sensor (spectral delays), the wheel whose force changes is summed directly; the
-    # sum of both equals the direct sum over every load (with the hysteretic tail, and a
-    # two-point stencil sensor).
+    # load and sensor (spectral delays, mostly by fractions of a sample), the wheel whose force
+    # changes is summed directly; the sum of both equals the direct sum over every load (with
+    # the hysteretic tail, and a two-point stencil sensor). The acceleration of the held loads
+    # is the two forms' different sampling: checked against the continuous solution below.
     import railvib.response.moving as moving
 
     used = []
@@ -395,14 +396,48 @@ def test_steady_passage_equals_direct_sum(track, damping, speed, monkeypatch):
     force = np.full(x.shape, P) * np.array([1.0, 0.9, 1.1, 1.0])[:, None]
     force[2] += 0.3 * P * np.sin(2 * np.pi * 37 * t) + 2 * P * np.exp(-(((t - 2.2) / 5e-4) ** 2))
     sensors = np.array([-3.0, 0.0, 4.2])
+    phase = ((sensors[:, None] - x[None, :, 0]) / speed * FS) % 1.0
+    assert np.mean((phase > 0.01) & (phase < 0.99)) > 0.8  # passages between two samples
     kernel = track_kernel(track, FS, damping, tolerance=TOL)
     stencil = (np.array([[0.0, 0.0], [0.3, -0.3], [0.0, 0.0]]), np.array([[1.0, 0.0], [1.0, -1.0], [0.5, 0.5]]))
     fast = rail_response(track, t, force, x, sensors, kernel=kernel, stencil=stencil)
     assert used  # the steady passage was taken
     direct = rail_response(track, t, force, x, sensors, kernel=kernel, stencil=stencil, method="direct")
-    for q in ("rail_displacement", "rail_velocity", "rail_acceleration"):
+    for q in ("rail_displacement", "rail_velocity"):
         scale = float(np.abs(direct[q]).max())
         assert float(np.abs(fast[q] - direct[q]).max()) <= 10 * TOL * scale
+
+
+def test_steady_passage_is_as_accurate_as_the_direct_sum(track):
+    # One constant load at 30 m/s, passing the sensors on a sample and 2/3 and 1/6 of a sample
+    # after one. Reference: the continuous steady bowl (a wavenumber quadrature, independent of
+    # the kernel) through the same band window; acceleration by a 1 mm central difference. The
+    # unit-passage form's error is no larger than the direct sum's (both sample a passage whose
+    # acceleration is not band-limited: the load crosses the kernel's grid).
+    import railvib.response.moving as moving
+
+    v = 30.0
+    kernel = track_kernel(track, FS, "viscous", tolerance=TOL, band_limit="zero_phase")
+    t = np.arange(int(3.0 * FS)) / FS
+    x = (-30.0 + v * t)[None, :]
+    force = np.full(x.shape, P)
+    sensors = np.array([0.0, 40.0, 40.0 + v / FS / 2])
+    steady = rail_response(track, t, force, x, sensors, kernel=kernel)
+    assert moving._common_speed(kernel, x) is not None
+    direct = rail_response(track, t, force, x, sensors, kernel=kernel, method="direct")
+    h = 1e-3
+    for i, s in enumerate(sensors):
+        sel = np.abs(t - (s + 30.0) / v) < 0.1
+        xi = s - x[0, sel]
+        w = [steady_moving_load(track, v, P, xi + d, "viscous", band_window=kernel.band_window) for d in (-h, 0, h)]
+        ref_u, ref_a = w[1], v * v * (w[2] - 2 * w[1] + w[0]) / h**2
+        u = steady.rail_displacement.values[i, sel]
+        assert np.abs(u - ref_u).max() <= 1e-4 * np.abs(ref_u).max()
+        err = {
+            name: np.abs(ds.rail_acceleration.values[i, sel] - ref_a).max() / np.abs(ref_a).max()
+            for name, ds in (("steady", steady), ("direct", direct))
+        }
+        assert err["steady"] <= 1.25 * err["direct"], err
 
 
 def test_stencil_is_the_weighted_sum_of_its_points(track):

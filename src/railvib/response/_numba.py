@@ -167,6 +167,11 @@ def path_steps(load_x, step):
         Load positions [m].
     step : float
         Step per sample [m] to compare with.
+
+    Returns
+    -------
+    (float, float)
+        The largest step [m] and the largest departure [m].
     """
     n_loads, n_time = load_x.shape
     largest = 0.0

@@ -33,8 +33,11 @@ unit passage ``Y`` for every load and point of the uniform track, delayed by the
 passes the point [3]_. ``Y`` is summed once, at the full rate; the delays are a product of
 spectra. Only the loads whose force changes (wheels with flats, a rough rail) are then summed
 load by load, on ``F_j(τ) − F_j(τ_0)``: a train of 32 wheels with 4 flats costs 4 loads, not
-32. This is the same sum, exact to rounding and the kernel's sampling (see docs/response.md,
-"The 5 kHz band: what it costs").
+32 — skipped when every load's force varies (a rough rail), where it would save nothing. It is
+the same integral, sampled differently: ``Y`` is summed at a few sub-sample phases and averaged,
+and shifted by exact (spectral) delays, while the direct sum samples each load at its own
+phase; against the continuous moving-load solution both are as accurate (docs/response.md,
+"The steady part, once").
 
 *Stencils.* A sensor may be a weighted sum of points (``stencil``: a strain bridge's
 difference across its gauges); the points are summed before the FFTs, in one pass.
@@ -76,6 +79,7 @@ _SEGMENT_LAGS = 4  # overlap-save segments of about this many kernel lengths
 _MIN_SEGMENT = 2048  # [samples] shortest segment
 _CHUNK = 256  # [samples] rows of the float64 scratch of a segment's projection
 _FFT_BLOCK_BYTES = 8e6  # [bytes] largest spectrum block of a segment's FFT (kept in cache, off mmap)
+_UNIT_PHASES = 2  # sub-sample phases of the steady part's unit passage (averaged)
 _THREADS = 2  # threads over the segments (numba and FFT release the GIL; same bits as one)
 
 
@@ -248,9 +252,10 @@ def convolve_loads(
     band = _doppler_band(kernel, load_x)
     spectra_cache: dict = {}
     dyn_force, rows = force, np.arange(force.shape[0])
-    speed = _common_speed(kernel, load_x) if decimate else None
-    keep = slice(0, n_time) if keep is None else keep
-    if speed is not None and keep.start >= kernel.n_causal and keep.stop <= n_time - kernel.n_acausal:
+    first, last = (0, n_time) if keep is None else (keep.start or 0, n_time if keep.stop is None else keep.stop)
+    varying = np.any(force != force[:, :1], axis=1)
+    speed = _common_speed(kernel, load_x) if decimate and not varying.all() else None
+    if speed is not None and first >= kernel.n_causal and last <= n_time - kernel.n_acausal:
         # Each load's first force, held, at one speed: the same unit passage for every load,
         # shifted (_steady_passage); the rest, the wheels whose force changes, summed directly.
         steady = _steady_passage(
@@ -259,7 +264,7 @@ def convolve_loads(
         if steady is not None:
             _add(out, steady)
             dyn_force = force - force[:, :1]
-            rows = np.flatnonzero(np.any(dyn_force != 0.0, axis=1))
+            rows = np.flatnonzero(varying)
     if rows.size:
         f_d, x_d = dyn_force[rows], load_x[rows]
         # a coarser internal rate fs/D when the kernel's band allows it (see _decimation)
@@ -318,6 +323,11 @@ def _rank_sum(
         Number of samples of the full-rate result.
     spectra_cache : dict, optional
         The kernel spectra of the segments, kept here for another call with the same factors.
+
+    Returns
+    -------
+    dict
+        Quantity -> ``(n_sensors, n_full)`` upward response [m, m/s, m/s²] at the full rate.
     """
     import queue
     from concurrent.futures import ThreadPoolExecutor
@@ -401,7 +411,26 @@ def _rank_sum(
 
 
 def _add_tail(out, kernel: TrackKernel, force, load_x, points, weights, orders) -> None:
-    """Add the hysteretic kernel's analytic 1/t tail (rank one, the whole record long) by FFT."""
+    """Add the hysteretic kernel's analytic 1/t tail (rank one, the whole record long) by FFT.
+
+    Parameters
+    ----------
+    out : dict
+        Quantity -> ``(n_sensors, n_time)`` response [m, m/s, m/s²], added to.
+    kernel : TrackKernel
+        A kernel with ``tail_spatial`` (hysteretic damping).
+    force, load_x : numpy.ndarray (n_loads, n_time)
+        Forces [N] and positions [m], the whole (extended) record.
+    points, weights : numpy.ndarray (n_sensors, K)
+        As in :func:`_rank_sum`.
+    orders : dict
+        Quantity -> its order of time derivative.
+
+    References
+    ----------
+    .. [1] A. Inaudi and J. M. Kelly, "Linear hysteretic damping and the Hilbert transform",
+       *J. Eng. Mech.* 121 (1995) 626–632 (the jump across ω = 0: a 1/t tail).
+    """
     import scipy.fft as sfft
 
     from railvib.response import _numba
@@ -454,7 +483,19 @@ def _decimation(kernel: TrackKernel, load_x, band: float | None = None) -> int:
 
 
 def _common_speed(kernel: TrackKernel, load_x) -> float | None:
-    """The one constant speed [m/s] of every load, or None (to a thousandth of the grid step)."""
+    """The one constant speed [m/s] of every load, or None.
+
+    Every load's path must stay within a thousandth of the kernel's grid step [m] of the straight
+    line at the first load's mean step per sample (a speed law that varies, or loads of other
+    speeds, take the load-by-load sum).
+
+    Parameters
+    ----------
+    kernel : TrackKernel
+        The kernel (its sample rate and grid step).
+    load_x : numpy.ndarray (n_loads, n_time)
+        Load positions [m].
+    """
     from railvib.response import _numba
 
     n = load_x.shape[1]
@@ -497,10 +538,25 @@ def _steady_passage(
     spectra_cache : dict, optional
         Passed to :func:`_rank_sum`.
 
+    Returns
+    -------
+    dict or None
+        Quantity -> ``(n_sensors, n_time)`` steady response [m, m/s, m/s²], or None.
+
+    Notes
+    -----
+    The steady state is stationary in the frame moving with the loads [1]_. The sampled sum's
+    aliasing of what a passage holds beyond the band (loads crossing the kernel's grid, a
+    Timoshenko rail's slope jump) depends on where between two samples a load passes; the mean
+    of a rectangle rule over its sub-sample phases is the integral (Poisson summation [2]_), so
+    ``Y`` is the mean over :data:`_UNIT_PHASES` phases.
+
     References
     ----------
     .. [1] L. Fryba, *Vibration of Solids and Structures under Moving Loads*, 3rd ed., Thomas
        Telford, 1999, Ch. 1 (a moving load's steady state is stationary in the moving frame).
+    .. [2] P. J. Davis and P. Rabinowitz, *Methods of Numerical Integration*, 2nd ed., Academic
+       Press, 1984, §2.9 (the trapezoidal rule for periodic functions, Poisson summation).
     """
     import scipy.fft as sfft
 
@@ -515,28 +571,35 @@ def _steady_passage(
     tau = np.arange(-n_r, n_r + 1) * dt
     temporal = {q: kernel.temporal[q] for q in quantities}
     one = np.ones((1, 1))
+    # Y at _UNIT_PHASES sub-sample phases (the point the load passes at t = φ dt), each brought
+    # back by φ dt and averaged: the sampled sum's aliasing of what is not band-limited in a
+    # passage (the loads crossing the kernel's grid, a Timoshenko rail's slope jump) changes with
+    # the phase, and its mean over the phases is the continuous integral (Poisson summation)
+    phases = np.arange(_UNIT_PHASES) / _UNIT_PHASES
     unit = _rank_sum(
         kernel,
         temporal,
         kernel.n_acausal,
         one * np.ones(tau.size),
         speed * tau[None, :],
-        0.0 * one,
-        one,
+        (speed * dt * phases)[:, None],
+        np.ones((phases.size, 1)),
         dt,
         1,
         tau.size,
-    )  # Y(t) at t = tau (the load passes 0 at t = 0)
+        spectra_cache,
+    )  # Y(t − φ dt) at t = tau, one row per phase (the load passes 0 at t = 0)
     t_pass = (points.reshape(-1)[:, None] - x0[None, :]) / speed  # (n_points, n_loads)
     t_end = (n_time - 1) * dt
     span = max(float(t_pass.max()), t_end - float(t_pass.min()), t_end) + 2.0 * n_r * dt
     m = sfft.next_fast_len(int(np.ceil(span / dt)) + 2, real=True)
+    back = np.exp(2j * np.pi * np.outer(phases, np.fft.rfftfreq(m, dt)) * dt)  # advance by φ dt
     spectra = {}
     for q, y in unit.items():
-        periodic = np.zeros(m)
-        periodic[: n_r + 1] = y[0, n_r:]  # t >= 0
-        periodic[m - n_r :] = y[0, :n_r]  # t < 0, wrapped
-        spectra[q] = sfft.rfft(periodic)
+        periodic = np.zeros((phases.size, m))
+        periodic[:, : n_r + 1] = y[:, n_r:]  # t >= 0
+        periodic[:, m - n_r :] = y[:, :n_r]  # t < 0, wrapped
+        spectra[q] = (sfft.rfft(periodic, axis=1) * back).mean(axis=0)
     n_k = points.shape[1]
     shifts = np.empty(m // 2 + 1, dtype=complex)
     result = {q: np.empty((points.shape[0], n_time)) for q in unit}
@@ -570,7 +633,6 @@ def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int, band: float):
     # force): the rounding residue of the FFT would otherwise make every sample a load to project
     reach = np.cumsum(np.pad(force != 0.0, ((0, 0), (pad + 1, pad))), axis=1)
     smooth[:, :n] *= (reach[:, 2 * pad + 1 :] - reach[:, :n]) > 0
-    smooth[:, n:] = 0.0
     n_c = -(-n // dec)
     f_c = np.ascontiguousarray(smooth[:, : n_c * dec : dec])
     # positions: subsample, continuing the last speed for the padding sample(s)
@@ -721,8 +783,10 @@ def rail_response(
     points = s
     if stencil is not None:
         offsets, weights = (np.asarray(a, dtype=float) for a in stencil)
-        if offsets.shape != weights.shape or offsets.ndim != 2 or offsets.shape[0] != s.size:
-            raise RailvibInputError("stencil", stencil, f"offsets and weights of shape ({s.size}, K)")
+        if offsets.shape != weights.shape or offsets.ndim != 2 or offsets.shape[0] != s.size or not offsets.size:
+            raise RailvibInputError("stencil", stencil, f"offsets and weights of shape ({s.size}, K), K >= 1")
+        if not (np.all(np.isfinite(offsets)) and np.all(np.isfinite(weights))):
+            raise RailvibInputError("stencil", stencil, "finite offsets [m] and weights")
         stencil, points = (offsets, weights), (s[:, None] + offsets).ravel()
     if extrapolate == "steady":
         n_in = _extension(kernel, x2, points, step, True)
