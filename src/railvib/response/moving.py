@@ -591,7 +591,13 @@ def _steady_passage(
     )  # Y(t − φ dt) at t = tau, one row per phase (the load passes 0 at t = 0)
     t_pass = (points.reshape(-1)[:, None] - x0[None, :]) / speed  # (n_points, n_loads)
     t_end = (n_time - 1) * dt
-    span = max(float(t_pass.max()), t_end - float(t_pass.min()), t_end) + 2.0 * n_r * dt
+    # a copy reaches the record only if its passage is within Y's reach of it; the others
+    # (a sensor kilometres away) are left out, so that they do not lengthen the period
+    reaches = (t_pass > -(n_r + 1) * dt) & (t_pass < t_end + (n_r + 1) * dt)
+    if not reaches.any():
+        return {q: np.zeros((points.shape[0], n_time)) for q in quantities}
+    near = t_pass[reaches]
+    span = max(float(near.max()), t_end - float(near.min()), t_end) + 2.0 * n_r * dt
     m = sfft.next_fast_len(int(np.ceil(span / dt)) + 2, real=True)
     back = np.exp(2j * np.pi * np.outer(phases, np.fft.rfftfreq(m, dt)) * dt)  # advance by φ dt
     spectra = {}
@@ -604,7 +610,7 @@ def _steady_passage(
     shifts = np.empty(m // 2 + 1, dtype=complex)
     result = {q: np.empty((points.shape[0], n_time)) for q in unit}
     for s in range(points.shape[0]):
-        amp = (weights[s][:, None] * force0[None, :]).reshape(-1)
+        amp = (weights[s][:, None] * force0[None, :] * reaches[s * n_k : (s + 1) * n_k]).reshape(-1)
         delays = np.ascontiguousarray(t_pass[s * n_k : (s + 1) * n_k].reshape(-1))
         _numba.delay_spectrum(amp, delays / (m * dt), shifts)
         for q in unit:
