@@ -53,7 +53,8 @@ def test_disk_hit_is_bit_identical_and_builds_nothing(cache_dir, monkeypatch, da
     assert a.keys() == b.keys()
     for name in a:
         assert a[name].dtype == b[name].dtype and np.array_equal(a[name], b[name]), name
-    assert loaded.describe() == built.describe()
+    # the same attrs in the same order: a result written from either is the same bytes
+    assert list(loaded.describe().items()) == list(built.describe().items())
     x = np.array([0.0, 0.3, 2.0])
     assert np.array_equal(loaded.evaluate(x, "acceleration"), built.evaluate(x, "acceleration"))
 

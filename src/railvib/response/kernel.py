@@ -395,7 +395,12 @@ class TrackKernel:
             "kernel_x_step": self.x_step,
             "kernel_acausal_duration": self.n_acausal / self.sample_rate,
             "kernel_causal_duration": self.n_causal / self.sample_rate,
-            **{f"kernel_error_{q}": float(v) for q, v in self.approximation_error.items()},
+            # in the quantities' order, whether the kernel was built or read from the disk cache
+            **{
+                f"kernel_error_{q}": float(self.approximation_error[q])
+                for q in QUANTITIES
+                if q in self.approximation_error
+            },
         }
 
 
