@@ -423,7 +423,7 @@ def test_steady_passage_is_as_accurate_as_the_direct_sum(track):
     force = np.full(x.shape, P)
     sensors = np.array([0.0, 40.0, 40.0 + v / FS / 2])
     steady = rail_response(track, t, force, x, sensors, kernel=kernel)
-    assert moving._common_speed(kernel, x) is not None
+    assert moving._paths(kernel, x)[1] is not None  # one speed: the steady passage is taken
     direct = rail_response(track, t, force, x, sensors, kernel=kernel, method="direct")
     h = 1e-3
     for i, s in enumerate(sensors):

@@ -249,12 +249,13 @@ def convolve_loads(
                 out[q] += -dt * weights[:, k : k + 1] * acc
         return out
 
-    band = _doppler_band(kernel, load_x)
+    band, speed = _paths(kernel, load_x)
     spectra_cache: dict = {}
     dyn_force, rows = force, np.arange(force.shape[0])
     first, last = (0, n_time) if keep is None else (keep.start or 0, n_time if keep.stop is None else keep.stop)
     varying = np.any(force != force[:, :1], axis=1)
-    speed = _common_speed(kernel, load_x) if decimate and not varying.all() else None
+    if not decimate or varying.all():
+        speed = None
     if speed is not None and first >= kernel.n_causal and last <= n_time - kernel.n_acausal:
         # Each load's first force, held, at one speed: the same unit passage for every load,
         # shifted (_steady_passage); the rest, the wheels whose force changes, summed directly.
@@ -272,10 +273,10 @@ def convolve_loads(
         if dec > 1:
             f_d, x_d = _decimate_loads(kernel, f_d, x_d, dec, band)
         n_neg, n_pos = kernel.n_acausal // dec, kernel.n_causal // dec
-        lag_index = kernel.n_acausal + dec * np.arange(-n_neg, n_pos + 1)
         if dec == 1:  # the factors themselves: the steady passage's segment spectra serve again
             temporal = {q: kernel.temporal[q] for q in quantities}
         else:
+            lag_index = kernel.n_acausal + dec * np.arange(-n_neg, n_pos + 1)
             temporal = {q: kernel.temporal[q][:, lag_index] for q in quantities}
         part = _rank_sum(kernel, temporal, n_neg, f_d, x_d, points, weights, dec * dt, dec, n_time, spectra_cache)
         _add(out, part)
@@ -348,16 +349,15 @@ def _rank_sum(
         sfft.next_fast_len(hi - lo + n_lags - 1, real=True),
     )
     hop = n_seg - n_lags + 1
+    cache = {} if spectra_cache is None else spectra_cache
     key = (n_seg, n_neg, *(id(temporal[q]) for q in quantities))
-    if spectra_cache is None or key not in spectra_cache:
-        spectra = np.empty((len(quantities), rank, n_seg // 2 + 1), dtype=complex)
+    if key not in cache:
+        cache[key] = np.empty((len(quantities), rank, n_seg // 2 + 1), dtype=complex)
         for i, q in enumerate(quantities):
             b = np.zeros((rank, n_seg))
             b[:, :n_lags] = temporal[q]
-            spectra[i] = sfft.rfft(b, axis=1, workers=_FFT_WORKERS)
-        if spectra_cache is not None:
-            spectra_cache[key] = spectra
-    spectra = spectra_cache[key] if spectra_cache is not None else spectra
+            cache[key][i] = sfft.rfft(b, axis=1, workers=_FFT_WORKERS)
+    spectra = cache[key]
     force = np.ascontiguousarray(force, dtype=float)
     load_x = np.ascontiguousarray(load_x, dtype=float)
     spatial, x0, dx = kernel.spatial, float(kernel.x_grid[0]), kernel.x_step
@@ -455,39 +455,15 @@ def _add_tail(out, kernel: TrackKernel, force, load_x, points, weights, orders) 
             out[q][s] += -dt * sfft.irfft(y, n=m)[:n_time]
 
 
-def _doppler_band(kernel: TrackKernel, load_x) -> float:
-    """Doppler band ``B = v_max / (8 Δx)`` [Hz] by which a moving load's spatial factor
-    ``a_r(x_s − x(τ))`` spreads its spectrum (a spatial band of π/(4Δx), about five times the
-    shortest wave in the kernel band)."""
-    from railvib.response import _numba
+def _paths(kernel: TrackKernel, load_x) -> tuple[float, float | None]:
+    """The Doppler band ``B = v_max / (8 Δx)`` [Hz] of the loads, and their one constant speed
+    [m/s] or None, from one pass over the paths (:func:`~railvib.response._numba.path_steps`).
 
-    if load_x.shape[1] < 2:
-        return 0.0
-    largest, _ = _numba.path_steps(np.ascontiguousarray(load_x, dtype=float), 0.0)
-    return largest / kernel.time_step / (8.0 * kernel.x_step)
-
-
-def _decimation(kernel: TrackKernel, load_x, band: float | None = None) -> int:
-    """Largest internal decimation D for which the coarse convolution is still exact.
-
-    The products ``a_r(x_s − x_j(τ)) F_j(τ)`` are needed only below the kernel's stop frequency
-    ``f_s``. Their factor ``a_r(x(τ))`` spreads a load's spectrum by the Doppler band ``B``
-    (:func:`_doppler_band`); so the force is low-passed flat to ``f_s + B`` with a C∞ roll-off
-    ending ``δ f_s`` higher (:data:`_FORCE_ROLL_OFF`), and the coarse rate must keep the
-    products' content (≤ ``(1 + δ) f_s + 2B``) from folding below ``f_s``:
-    ``fs / D ≥ (2 + δ) f_s + 2B``.
-    """
-    band = _doppler_band(kernel, load_x) if band is None else band
-    need = (2.0 + _FORCE_ROLL_OFF) * kernel.stop_frequency + 2.0 * band
-    return max(1, int(np.floor(kernel.sample_rate / need)))
-
-
-def _common_speed(kernel: TrackKernel, load_x) -> float | None:
-    """The one constant speed [m/s] of every load, or None.
-
-    Every load's path must stay within a thousandth of the kernel's grid step [m] of the straight
-    line at the first load's mean step per sample (a speed law that varies, or loads of other
-    speeds, take the load-by-load sum).
+    ``B`` is the band by which a moving load's spatial factor ``a_r(x_s − x(τ))`` spreads its
+    spectrum (a spatial band of π/(4Δx), about five times the shortest wave in the kernel band).
+    The speed is common when every load's path stays within a thousandth of the kernel's grid
+    step [m] of the straight line at the first load's mean step per sample (a speed law that
+    varies, or loads of other speeds, take the load-by-load sum).
 
     Parameters
     ----------
@@ -500,12 +476,27 @@ def _common_speed(kernel: TrackKernel, load_x) -> float | None:
 
     n = load_x.shape[1]
     if n < 2:
-        return None
-    per_sample = (load_x[0, -1] - load_x[0, 0]) / (n - 1)
-    if per_sample == 0.0:
-        return None
-    _, departure = _numba.path_steps(load_x, float(per_sample))
-    return float(per_sample) / kernel.time_step if departure <= 1e-3 * kernel.x_step else None
+        return 0.0, None
+    per_sample = float((load_x[0, -1] - load_x[0, 0]) / (n - 1))
+    largest, departure = _numba.path_steps(np.ascontiguousarray(load_x, dtype=float), per_sample)
+    band = largest / kernel.time_step / (8.0 * kernel.x_step)
+    common = per_sample != 0.0 and departure <= 1e-3 * kernel.x_step
+    return band, per_sample / kernel.time_step if common else None
+
+
+def _decimation(kernel: TrackKernel, load_x, band: float | None = None) -> int:
+    """Largest internal decimation D for which the coarse convolution is still exact.
+
+    The products ``a_r(x_s − x_j(τ)) F_j(τ)`` are needed only below the kernel's stop frequency
+    ``f_s``. Their factor ``a_r(x(τ))`` spreads a load's spectrum by the Doppler band ``B``
+    (:func:`_paths`); so the force is low-passed flat to ``f_s + B`` with a C∞ roll-off
+    ending ``δ f_s`` higher (:data:`_FORCE_ROLL_OFF`), and the coarse rate must keep the
+    products' content (≤ ``(1 + δ) f_s + 2B``) from folding below ``f_s``:
+    ``fs / D ≥ (2 + δ) f_s + 2B``.
+    """
+    band = _paths(kernel, load_x)[0] if band is None else band
+    need = (2.0 + _FORCE_ROLL_OFF) * kernel.stop_frequency + 2.0 * band
+    return max(1, int(np.floor(kernel.sample_rate / need)))
 
 
 def _steady_passage(
@@ -639,15 +630,9 @@ def _decimate_loads(kernel: TrackKernel, force, load_x, dec: int, band: float):
     # force): the rounding residue of the FFT would otherwise make every sample a load to project
     reach = np.cumsum(np.pad(force != 0.0, ((0, 0), (pad + 1, pad))), axis=1)
     smooth[:, :n] *= (reach[:, 2 * pad + 1 :] - reach[:, :n]) > 0
-    n_c = -(-n // dec)
+    n_c = -(-n // dec)  # every D-th of n samples: the last at (n_c − 1) D ≤ n − 1
     f_c = np.ascontiguousarray(smooth[:, : n_c * dec : dec])
-    # positions: subsample, continuing the last speed for the padding sample(s)
-    extra = n_c * dec - n
-    if extra:
-        v_end = (load_x[:, -1] - load_x[:, -2]) / dt
-        load_x = np.concatenate([load_x, load_x[:, -1:] + v_end[:, None] * dt * np.arange(1, extra + 1)], axis=1)
-    x_c = np.ascontiguousarray(load_x[:, ::dec])
-    return f_c, x_c
+    return f_c, np.ascontiguousarray(load_x[:, ::dec])
 
 
 def rail_response(
